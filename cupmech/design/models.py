@@ -278,6 +278,8 @@ class ModelContact(_Section):
     friction_regularisation: Q("m/s", gt=0, le=1)
     airframe_stiffness: Q("N/m", gt=0, le=1e9)
     pad_damping_ratio: Q("1", ge=0, le=2) = 0.15
+    holder_stop_depth: Q("m", ge=0, le=0.02) = 1.0e-3
+    holder_stop_stiffness_ratio: Q("1", ge=1, le=1e4) = 20.0
 
 
 class ModelLip(_Section):
@@ -300,8 +302,14 @@ class ModelSolver(_Section):
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
 
 
+class ModelReducedLip(_Section):
+    law: Literal["ancf_table", "prb"] = "ancf_table"
+    table: str = "reduced_lip_table.toml"
+
+
 class ModelParams(_Design):
     contact: ModelContact
     lip: ModelLip
     lever: ModelLever
     solver: ModelSolver
+    reduced_lip: ModelReducedLip = ModelReducedLip()

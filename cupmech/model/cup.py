@@ -30,7 +30,9 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
   axially by ``(R - r) theta`` -- an axial stiffness ``k_t = k / (R - r)^2`` -- and the belt
   opens ``delta = h_c theta - (r_h - r_s)`` (:func:`cupmech.physics.trigger.gap_for_force`).
 * **the holder rim** at the lip roots: a stiff penalty contact (``model.contact
-  .airframe_stiffness``) once the holder presses the flattened lip (thickness t1) on the surface.
+  .airframe_stiffness``) once the holder presses the flattened lip (thickness t1) on the surface,
+  and the holder's end stop ``model.contact.holder_stop_depth`` below the surface (``k_stop``,
+  frictionless), shared with the full model.
 
 The chamber is the truncated cone between the holder root plane and the surface plus the
 trigger-cup interior. Its opening: a lip edge whose undeformed tip stays more than
@@ -46,11 +48,14 @@ Pure-Python scalar maths (no numpy): it runs once per time step.
 
 from __future__ import annotations
 
+import bisect
+import functools
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 __all__ = ["CupConstants", "cup_constants", "ContactPoint", "CupState", "lip_normal_force", "evaluate_cup", "leak_area",
-           "PRB_GAMMA", "PRB_K_THETA", "JAM_FLOOR", "trigger_axial_stiffness"]
+           "PRB_GAMMA", "PRB_K_THETA", "JAM_FLOOR", "trigger_axial_stiffness", "free_lip_angle"]
 
 #: floor of the friction factor ``1 + sigma mu dtx/dty`` of a sliding PRB lip tip [1]: a tip
 #: whose path is steeper than the friction angle jams, and the real skirt then buckles rather
@@ -124,6 +129,16 @@ class CupConstants:
     c_lip: float = 0.0
     c_trigger: float = 0.0
     c_rim: float = 0.0
+    w_p: float = 0.0
+    b_min: float = 0.0
+    h_ext: float = 0.0
+    tip_offset: float = 0.0
+    tab_d: tuple = ()
+    tab_n: tuple = ()
+    tab_l: tuple = ()
+    stop_depth: float = 1.0e-3
+    k_stop: float = 0.0
+    c_stop: float = 0.0
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]."""
@@ -167,6 +182,8 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
     else:
         integ = L**3 / (3.0 * r0)
     K_h = math.pi * E * t * integ
+    rl = model.reduced_lip
+    tab = lip_table(rl.table) if rl.law == "ancf_table" else None
     rim_k = model.contact.airframe_stiffness
     t2 = d.t2
     v_dead = math.pi * max(d.D2 / 2.0 - t2, 0.0) ** 2 * d.l2
@@ -183,21 +200,31 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         mouth_area=math.pi * R_tip**2, v_dead=v_dead,
         eq1=(tr.r_h, tr.r_s, cup.k, tr.R, tr.r, tr.h_c), gap_threshold=tr.gap_threshold,
         sin_a0=math.sin(a0), cos_a0=math.cos(a0), b_max=0.5 * math.pi - a0,
+        w_p=w, b_min=-a0,
+        tab_d=tab[0] if tab else (), tab_n=tab[1] if tab else (), tab_l=tab[2] if tab else (),
+        # largest axial reach of a fully steepened tip beyond the lip plane (a = 0)
+        h_ext=(L - PRB_GAMMA * L) * math.cos(a0) + PRB_GAMMA * L - h_l,
     )
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
     from dataclasses import replace
 
-    return replace(consts, c_lip=damp(k_lip), c_trigger=damp(kt), c_rim=damp(rim_k))
+    ratio = model.contact.holder_stop_stiffness_ratio
+    c_rim = damp(rim_k)
+    return replace(consts, c_lip=damp(k_lip), c_trigger=damp(kt), c_rim=c_rim,
+                   tip_offset=0.5 * t, stop_depth=model.contact.holder_stop_depth, k_stop=ratio * rim_k, c_stop=c_rim * math.sqrt(ratio))
 
 
 def lip_normal_force(c: CupConstants, depth: float) -> float:
-    """Static normal force [N] of one lip edge of an aligned cup pressed by ``depth`` [m].
+    """Static normal force [N] of one lip edge of an aligned cup pressed by ``depth`` [m], no vacuum.
 
-    Closed form of the reduced lip for a cup whose axis is normal to the surface (used by tests
-    and for the fit against the ANCF lip): the tip descends by ``depth`` below its rest height.
+    With the ``ancf_table`` law the table value; with ``prb`` the closed form of the
+    pseudo-rigid lip for a cup whose axis is normal to the surface: the tip descends by
+    ``depth`` below its rest height.
     """
     if depth <= 0.0:
         return 0.0
+    if c.tab_d:
+        return _interp(c.tab_d, c.tab_n, depth)
     rho, a0 = c.rho, c.alpha0
     ca = math.cos(a0) - depth / rho
     if ca <= 0.0:
@@ -205,6 +232,79 @@ def lip_normal_force(c: CupConstants, depth: float) -> float:
     a = math.acos(ca)
     dU = c.K_b * (a - a0) + c.K_h * (math.sin(a) - math.sin(a0)) * math.cos(a)
     return dU / (rho * max(math.sin(a), 0.2))
+
+
+@functools.lru_cache(maxsize=8)
+def _lip_table_cached(path: str, mtime: float):
+    from cupmech.design.loader import _read_toml
+    from cupmech.errors import CupmechInputError
+
+    raw = _read_toml(Path(path))
+    try:
+        d = tuple(float(x) for x in raw["depth_m"])
+        n = tuple(float(x) for x in raw["force_N"])
+        ell = tuple(float(x) for x in raw["pressure_length_m"])
+    except (KeyError, TypeError, ValueError):
+        raise CupmechInputError(f"{path}: needs numeric arrays depth_m, force_N, pressure_length_m") from None
+    if not (len(d) == len(n) == len(ell) >= 2) or any(b <= a for a, b in zip(d, d[1:])) or d[0] != 0.0:
+        raise CupmechInputError(f"{path}: depth_m must start at 0 and increase, arrays of equal length >= 2")
+    if any(x < 0.0 for x in n + ell):
+        raise CupmechInputError(f"{path}: force_N and pressure_length_m must be >= 0")
+    return d, n, ell
+
+
+def lip_table(name: str = "reduced_lip_table.toml"):
+    """``(depth [m], force [N], pressure length [m])`` tuples of the reduced lip's edge law: the
+    ANCF lip's static characteristic (file in ``geometry/``, written by ``python -m
+    cupmech.model.lipfit --write``)."""
+    from cupmech.design.loader import resolve_design_path
+
+    p = resolve_design_path(name, "reduced_lip_table.toml")
+    return _lip_table_cached(str(p), p.stat().st_mtime if p.is_file() else 0.0)
+
+
+def _interp(xs, ys, x):
+    """Piecewise-linear interpolation of the table ``(xs, ys)`` at ``x``, linear extrapolation."""
+    n = len(xs)
+    i = bisect.bisect_right(xs, x) - 1
+    if i < 0:
+        i = 0
+    elif i > n - 2:
+        i = n - 2
+    x0, x1 = xs[i], xs[i + 1]
+    return ys[i] + (ys[i + 1] - ys[i]) * (x - x0) / (x1 - x0)
+
+
+def free_lip_angle(c: CupConstants, m_p: float) -> float:
+    """Deflection ``b`` [rad] (<= 0: steepened) of a free lip edge loaded by the pressure moment
+    ``m_p`` [N m] about its PRB pivot: ``K_b b + K_h (sin a - sin a0) cos a + m_p = 0`` with
+    ``a = a0 + b``, bounded by the cup axis (``a >= 0``). The left side increases with ``b`` on
+    ``[-a0, 0]``, so a bracketed Newton iteration converges."""
+    if m_p <= 0.0:
+        return 0.0
+    a0, sa0, Kb, Kh = c.alpha0, c.sin_a0, c.K_b, c.K_h
+    lo, hi = c.b_min, 0.0
+    if Kb * lo + Kh * (math.sin(a0 + lo) - sa0) * math.cos(a0 + lo) + m_p >= 0.0:
+        return lo
+    b = -m_p / (Kb + Kh * c.cos_a0 * c.cos_a0)
+    if b < lo:
+        b = 0.5 * lo
+    for _ in range(30):
+        a = a0 + b
+        sa, ca = math.sin(a), math.cos(a)
+        f = Kb * b + Kh * (sa - sa0) * ca + m_p
+        if f > 0.0:
+            hi = b
+        else:
+            lo = b
+        d = Kb + Kh * (ca * ca - (sa - sa0) * sa)
+        bn = b - f / d if d > 0.0 else 0.5 * (lo + hi)
+        if not (lo < bn < hi):
+            bn = 0.5 * (lo + hi)
+        if abs(bn - b) < 1e-10:
+            return bn
+        b = bn
+    return b
 
 
 class ContactPoint:
@@ -237,7 +337,7 @@ class CupState:
     """Mutable per-cup state of the reduced model (friction anchors, seal bookkeeping)."""
 
     __slots__ = ("lip", "trig", "rim", "volume", "gap_edge", "sealed", "edge_in", "f_trigger",
-                 "delta", "f_normal", "tilt", "tip_x", "_lip")
+                 "delta", "f_normal", "tilt", "tip_x", "_lip", "dp", "fn_edge")
 
     def __init__(self, volume0: float):
         self.lip = (ContactPoint(), ContactPoint())
@@ -253,6 +353,10 @@ class CupState:
         self.tilt = 0.0
         self.tip_x = [0.0, 0.0]
         self._lip = None
+        #: chamber vacuum p_a - p_c >= 0 [Pa] loading the lips (set by the impact model each step)
+        self.dp = 0.0
+        #: normal force of each lip edge (+, -) at the last evaluation [N]
+        self.fn_edge = [0.0, 0.0]
 
 
 def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom,
@@ -286,8 +390,10 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
     R_tip, r0, h_l = c.R_tip, c.r0, c.h_l
     # rest heights of the two lip tips, the rims and the trigger tip
     dtip = R_tip * uy
-    t0p = Cy + dtip
-    t0m = Cy - dtip
+    # heights of the lips' outer faces at the edge (half a wall below the centre line)
+    off = c.tip_offset
+    t0p = Cy + dtip - off
+    t0m = Cy - dtip - off
     drim = r0 * uy
     rbase = Cy - h_l * ny
     qy = Cy - c.recess * ny
@@ -305,7 +411,18 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
     st.volume = c.cone_volume(hc) + c.v_dead
     st.tilt = math.atan2(nx, -ny)
     tl = c.t_lip
-    if t0p >= 0.0 and t0m >= 0.0 and qy >= 0.0 and rbase - abs(drim) >= tl:
+    # vacuum-loaded lips: free equilibrium angle b_free <= 0 (steepened) and the largest
+    # distance its tip moves from the rest position, the chord 2 rho sin(|b_free| / 2)
+    dp = st.dp if with_lips else 0.0
+    if dp > 0.0:
+        # pressure moment about the PRB pivot; with the ANCF table, the one whose tip share at
+        # rest is the table's dp w l(0)
+        m_p = dp * c.w_p * (c.tab_l[0] * c.rho * c.sin_a0 if c.tab_d else 0.5 * c.rho * c.rho)
+        b_free = free_lip_angle(c, m_p)
+        reach_p = 2.0 * c.rho * math.sin(-0.5 * b_free)
+    else:
+        m_p = b_free = reach_p = 0.0
+    if t0p >= reach_p and t0m >= reach_p and qy >= 0.0 and rbase - abs(drim) >= tl:
         # fast path: nothing touches
         lip = st.lip
         if lip[0].active or lip[1].active or st.trig.active or st.rim[0].active or st.rim[1].active:
@@ -317,8 +434,11 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
         st.f_trigger = 0.0
         st.delta = 0.0
         st.f_normal = 0.0
+        st.fn_edge[0] = st.fn_edge[1] = 0.0
         return 0.0, 0.0, 0.0, 0.0
     Fx = Fy = M = Fn = 0.0
+    fne = st.fn_edge
+    fne[0] = fne[1] = 0.0
     a0, rho, L = c.alpha0, c.rho, c.L
     sa0, ca0 = c.sin_a0, c.cos_a0
     Lp = L - rho
@@ -330,19 +450,30 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
         cp = st.lip[k]
         if not with_lips:
             pass
-        elif t0y >= 0.0:
+        elif t0y >= reach_p:
             cp.active = False
             edge_in[k] = t0y <= rough
         else:
-            edge_in[k] = True
             rx = Cx + r0 * usx - h_l * nx
             ex = sa0 * usx + ca0 * nx
             ey = sa0 * usy + ca0 * ny
             # PRB pivot
             px = rx + Lp * ex
-            py = ry + Lp * ey
-            # flattening angle b >= 0: py + rho (ey cos b + fy sin b) = 0, f = de/dalpha
+            py = ry + Lp * ey - off             # heights of the outer face from here on
             fy = ca0 * usy - sa0 * ny
+            if b_free < 0.0:
+                # free, vacuum-loaded edge: steepened to b_free; out of reach -> a leak gap
+                ty_free = py + rho * (ey * math.cos(b_free) + fy * math.sin(b_free))
+                if ty_free >= 0.0:
+                    cp.active = False
+                    gap_edge[k] = ty_free
+                    edge_in[k] = ty_free <= rough
+                    continue
+            edge_in[k] = True
+            if t0y > 0.0:
+                gap_edge[k] = 0.0          # a steepened edge on the surface seals
+            # deflection b >= b_free (b > 0 flattens, b < 0 steepens) that puts the tip on the
+            # surface: py + rho (ey cos b + fy sin b) = 0, f = de/dalpha; the root nearest b_free
             chi = math.atan2(fy, ey)
             cc = -py / rho
             if cc > 1.0:
@@ -350,18 +481,17 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
             elif cc < -1.0:
                 cc = -1.0
             ac = math.acos(cc)
-            b1 = chi - ac
-            b2 = chi + ac
-            b1 = (b1 + math.pi) % (2.0 * math.pi) - math.pi
-            b2 = (b2 + math.pi) % (2.0 * math.pi) - math.pi
-            if b1 < -1e-12:
-                b = b2 if b2 >= -1e-12 else 0.0
-            elif b2 < -1e-12:
+            lo = b_free - 1e-12
+            b1 = (chi - ac + math.pi) % (2.0 * math.pi) - math.pi
+            b2 = (chi + ac + math.pi) % (2.0 * math.pi) - math.pi
+            if b1 < lo:
+                b = b2 if b2 >= lo else b_free
+            elif b2 < lo:
                 b = b1
             else:
                 b = b1 if b1 < b2 else b2
-            if b < 0.0:
-                b = 0.0
+            if b < b_free:
+                b = b_free
             bmax = c.b_max
             if b > bmax:
                 b = bmax
@@ -377,14 +507,28 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
                 den = 0.2 * rho
             sa = sa0 * cb + ca0 * sb
             ca = ca0 * cb - sa0 * sb
-            dU = c.K_b * b + c.K_h * (sa - sa0) * ca
+            # spring moment plus the pressure's (which steepens the lip: the tip carries it)
+            dU = c.K_b * b + c.K_h * (sa - sa0) * ca + m_p
             t0x = Cx + s * R_tip * ux
             vty = bvy + bom * (t0x - bx)
             # virtual work of the massless PRB lip: N dty + F_t dtx = U'(b), so the tip
             # friction enters the normal force through kc = dtx/dty (none on the stop b_max,
             # where the holder face carries the lip)
-            n0 = dU / den - c.c_lip * vty
-            kc = dtx / den if (b < bmax and dty > 0.0) else 0.0
+            if c.tab_d:
+                # force magnitude from the ANCF lip's static characteristic at the rest face's
+                # penetration; a steepened (vacuum-pulled) edge short of the surface carries
+                # the pressure share in proportion to how far it reaches past it
+                pen_d = -t0y
+                if pen_d >= 0.0:
+                    n0 = _interp(c.tab_d, c.tab_n, pen_d) + dp * c.w_p * _interp(c.tab_d, c.tab_l, pen_d)
+                else:
+                    ext = t0y - ty_free if b_free < 0.0 else 0.0
+                    n0 = dp * c.w_p * c.tab_l[0] * (1.0 - t0y / ext) if ext > 0.0 else 0.0
+                n0 -= c.c_lip * vty
+            else:
+                n0 = dU / den - c.c_lip * vty
+            # (the ANCF table already holds the friction of a spreading lip: no coupling)
+            kc = dtx / den if (b < bmax and dty > 0.0 and not c.tab_d) else 0.0
             # lip flattened beyond reach: the holder squeezes the flat lip onto the surface,
             # the same silicone pad contact as the holder rim (stiffness and damping)
             # (only on the stop b_max: below it the tip lies on the surface, ty = 0 up to
@@ -398,6 +542,7 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
                 vtx = bvx - bom * (0.0 - by)
             st.tip_x[k] = tx
             fn, ft = _lip_tip_contact(cp, tx, vtx, n0, kc, pen, mu, kt, ct)
+            fne[k] = fn
             Fx += ft
             Fy += fn
             Fn += fn
@@ -417,6 +562,14 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
             Fy += fn
             Fn += fn
             M += rrx * fn - rry * ft
+            # end stop of the rigid holder face (model.contact.holder_stop_depth below the
+            # surface), normal only
+            if ry < -c.stop_depth:
+                fs = c.k_stop * (-c.stop_depth - ry) - c.c_stop * vy
+                if fs > 0.0:
+                    Fy += fs
+                    Fn += fs
+                    M += rrx * fs
         else:
             rp.active = False
     # trigger cup tip

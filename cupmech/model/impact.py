@@ -383,7 +383,7 @@ class ImpactModel:
             Cy = b.y + s * cu.cx + c * cu.cy
             cu.Cx, cu.Cy = Cx, Cy
             st = cu.state
-            if Cy > reach:
+            if Cy > (reach if st.dp == 0.0 else reach + cc.h_ext):
                 if st.f_normal != 0.0 or st.edge_in[0] or st.edge_in[1] or st.lip[0].active or st.lip[1].active:
                     for p in st.lip + st.rim + (st.trig,):
                         p.active = False
@@ -413,6 +413,8 @@ class ImpactModel:
         gauge = self.pneu.advance(h, vols, gaps, leaks)
         area = cc.mouth_area
         for cu, gp in zip(self.cups, gauge):
+            # the vacuum loads the lips from the next step on (explicit coupling)
+            cu.state.dp = -gp if gp < 0.0 else 0.0
             if gp < 0.0:
                 b = bodies[cu.body]
                 f = gp * area

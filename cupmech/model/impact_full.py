@@ -36,9 +36,9 @@ Numerics (what makes one impact take seconds instead of minutes)
 Physics added to the shared assembly (beyond replacing the lips)
     * the chamber vacuum loads the lips as a follower pressure and the holder carries the
       rest of the suction, so a sealed lip is held on the surface (:meth:`_lip_suction`);
-    * an end stop of the holder face 1 mm below the surface (:attr:`bottoming_depth`),
-      where the shared rim law would otherwise push the lip roots through the surface and fold
-      the clamped ANCF lips.
+    * (shared with the reduced model since impact-0.4.0) the holder's end stop
+      ``model.contact.holder_stop_depth`` below the surface, where the rim law alone would push
+      the lip roots through the surface and fold the clamped ANCF lips.
 
 Time coupling
     The pneumatics are advanced from the previous pre-step time to the current one (the time
@@ -116,18 +116,6 @@ class FullImpactModel(ImpactModel):
     """
 
     lip_build_margin = 1.5e-3
-    #: End stop of the holder face: the shared holder-rim law (``evaluate_cup``, stiffness
-    #: ``model.contact.airframe_stiffness`` from a root height of one lip thickness down) lets
-    #: the holder sink below the surface -- 0.5 mm at the nominal 0.5 m/s, ~6 mm at 1.5 m/s.
-    #: The full model keeps that law, but a root more than :attr:`bottoming_depth` below the
-    #: surface folds the clamped ANCF lip through it and Newton fails (3 of 64 Conv-Cups
-    #: impacts diverged without it). Below that depth a stiff stop acts on the roots:
-    #: ``bottoming_stiffness_ratio`` x the rim stiffness (20 x 5e4 N/m is stable with the
-    #: explicit coupling on the lightest holder, sqrt(k/m) h = 0.75 for the 18 g slider).
-    bottoming_stiffness_ratio = 20.0
-    #: Depth [m] of the lip roots below the surface at which the end stop starts (1 mm, one
-    #: lip thickness: deeper than the nominal impacts reach, shallower than the folded lips).
-    bottoming_depth = 1.0e-3
     _store_solver = False
     #: Repeat a step when a lip point's stick/slip state changes (True), or only when a point
     #: comes into or out of contact, the new friction state acting from the next step (False).
@@ -160,8 +148,6 @@ class FullImpactModel(ImpactModel):
 
         self.contact_set_changes = 0
         cc = self.cc
-        self._k_bottom = self.bottoming_stiffness_ratio * cc.k_rim
-        self._c_bottom = cc.c_rim * math.sqrt(self.bottoming_stiffness_ratio)
         mbs.SetPostNewtonUserFunction(self._postnewton)
         for j, (body, mt) in enumerate(self._mounts):
             p, a, _, _ = _body_initial_state(mbs, body)
@@ -331,28 +317,8 @@ class FullImpactModel(ImpactModel):
         st.edge_in[0], st.edge_in[1] = gp <= rough, gm <= rough
         st.sealed = st.edge_in[0] and st.edge_in[1]
         st.volume = max(vol, self.cc.v_dead)
-        fx, fy, mz, fb = self._bottoming(b, Cx, Cy, nx, ny)
-        st.f_normal += fn + fb
-        return out[0] + fx, out[1] + fy, out[2] + mz, out[3] + fn + fb
-
-    def _bottoming(self, b, Cx, Cy, nx, ny):
-        """End stop of the holder face :attr:`bottoming_depth` below the surface (see
-        :attr:`bottoming_stiffness_ratio`): normal force on the two lip roots [N] and its
-        moment about the body's centre of mass [N m]."""
-        cc = self.cc
-        ux, uy = -ny, nx
-        rbase = Cy - cc.h_l * ny
-        fy = mz = 0.0
-        for s in (1.0, -1.0):
-            ry = rbase + s * cc.r0 * uy + self.bottoming_depth
-            if ry < 0.0:
-                rx = Cx + s * cc.r0 * ux - cc.h_l * nx
-                vy = b.vy + b.om * (rx - b.x)
-                f = self._k_bottom * -ry - self._c_bottom * vy
-                if f > 0.0:
-                    fy += f
-                    mz += (rx - b.x) * f
-        return 0.0, fy, mz, fy
+        st.f_normal += fn
+        return out[0], out[1], out[2], out[3] + fn
 
     # ------------------------------------------------------------------ run
     def _settings(self, t0: float, t1: float):

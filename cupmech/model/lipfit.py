@@ -1,0 +1,235 @@
+"""Quasi-static response of one cup's two lip edges: the reduced (pseudo-rigid) lip against the
+full (ANCF) lip, and the fit of the reduced lip's stiffness to it.
+
+Both lips are pressed by a flat surface tilted by ``tilt`` from the mouth plane, moving slowly
+(``speed``, default 0.02 m/s) along its own normal towards a fixed cup, with a constant chamber
+vacuum ``dp`` loading the lips (the ANCF lips as the follower pressure of the impact model, the
+reduced lips through :attr:`cupmech.model.cup.CupState.dp`). At each sampled depth -- the
+distance the surface has moved past the first touch of a lip's outer face -- both report per edge
+(``+`` / ``-``, the edge the tilt lowers first is ``-`` for ``tilt > 0``) the normal force [N]
+and the seal gap [m] (> 0: the edge is off the surface).
+
+``python -m cupmech.model.lipfit [--write] [--out FILE]`` tabulates the ANCF lip's edge law
+(:func:`lip_table_from_full`) -- with ``--write`` into ``geometry/reduced_lip_table.toml``, the
+table the reduced lip uses (``model.reduced_lip``) -- and prints checks of the reduced lip against
+the ANCF lip on tilted and vacuum-loaded cases that the table was not built from.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["full_lip_response", "reduced_lip_response", "lip_table_from_full", "write_table"]
+
+def _designs(model=None, cup=None, surface=None):
+    from cupmech.design import load_cup, load_model_params, load_surface
+
+    return cup or load_cup(), model or load_model_params(), surface or load_surface()
+
+
+def _plane_frame(tilt):
+    """Unit normal of the surface (pointing at the cup, which looks along -y) and its tangent."""
+    n = (-math.sin(tilt), math.cos(tilt))
+    return n, (n[1], -n[0])
+
+
+def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *,
+                      lip_elements: int | None = 4, speed: float = 0.02, model=None, cup=None, surface=None):
+    """ANCF lips (:func:`cupmech.model.lip.add_ancf_lip`, active-set contact as in the impact)
+    of a fixed cup pressed by the tilted surface; returns ``{"depth_mm", "N+", "N-", "gap+",
+    "gap-"}`` (lists, N and m)."""
+    import numpy as np
+    from exudyn.itemInterface import ObjectGround
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount, lip_section
+
+    cup, model, surface = _designs(model, cup, surface)
+    sec = lip_section(cup)
+    tilt = math.radians(tilt_deg)
+    n, _ = _plane_frame(tilt)
+    sc, mbs = _exu.new_system()
+    og = mbs.AddObject(ObjectGround())
+    tips = []
+    mounts = []
+    for side in (+1, -1):
+        root, ang = lip_mount(cup, side)
+        mounts.append((side, root, ang))
+        tips.append(np.asarray(root) + sec.length * np.array([math.cos(ang), math.sin(ang)]))
+    # plane through the first outer-face touch, 0.1 mm short of it
+    lam = min(float(tp @ np.asarray(n)) for tp in tips) - 0.5 * sec.thickness - 1e-4
+    plane = Plane(point=(lam * n[0], lam * n[1]), normal=n, velocity=(speed * n[0], speed * n[1]))
+    hs = [add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surface,
+                       plane=plane, side=side, n_elements=lip_elements, active_set=True)
+          for side, root, ang in mounts]
+
+    def prestep(mbs, t):
+        if dp:
+            for h in hs:
+                h.set_pressure_difference(mbs, dp)
+        return True
+
+    mbs.SetPreStepUserFunction(prestep)
+    mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(sum(h.update_contact_set(mbs, t=t) for h in hs)), -1.0])
+    mbs.Assemble()
+    ss = _exu.dynamic_settings(model, end_time=0.01)
+    ss.timeIntegration.discontinuous.iterationTolerance = 0.5
+    out = {"depth_mm": list(depths_mm), "N+": [], "N-": [], "gap+": [], "gap-": []}
+    t0 = 0.0
+    # each value is the median of five samples 0.05 mm apart around the depth: the contact
+    # points of the discretised lip switch one by one, which makes a single sample jump
+    for d in depths_mm:
+        fs = {"+": [], "-": []}
+        gs = {"+": [], "-": []}
+        for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
+            t1 = (1e-3 * max(d + dd, 0.0) + 1e-4) / speed
+            if t1 > t0:
+                ss.timeIntegration.startTime, ss.timeIntegration.endTime = t0, t1
+                ss.timeIntegration.numberOfSteps = max(1, int(round((t1 - t0) / model.solver.step_size)))
+                mbs.SolveDynamic(ss, updateInitialValues=True)
+                t0 = t1
+            for h, key in zip(hs, ("+", "-")):
+                fs[key].append(float(h.normal_force(mbs)))
+                gs[key].append(max(float(h.seal_gap(mbs)), 0.0))
+        for key in ("+", "-"):
+            out["N" + key].append(float(np.median(fs[key])))
+            out["gap" + key].append(float(np.median(gs[key])))
+    return out
+
+
+def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *,
+                         speed: float = 0.02, step: float = 2e-4, model=None, cup=None, surface=None,
+                         consts=None):
+    """The reduced cup (:func:`cupmech.model.cup.evaluate_cup`, lips only: trigger and rim are
+    left out) under the same loading as :func:`full_lip_response`; same return value."""
+    from cupmech.model.cup import CupState, cup_constants, evaluate_cup
+
+    cup, model, surface = _designs(model, cup, surface)
+    c = consts or cup_constants(cup, model)
+    tilt = math.radians(tilt_deg)
+    # surface frame: the cup looks along (-sin tilt, -cos tilt) (the full model's plane tilted
+    # by +tilt); mouth centre at height Cy
+    nx, ny = -math.sin(tilt), -math.cos(tilt)
+    uy = nx
+    first = c.R_tip * abs(uy) + c.tip_offset      # Cy at which the lower face touches
+    st = CupState(c.rest_volume())
+    st.dp = dp
+    mu = surface.contact.mu
+    rough = surface.contact.roughness_gap
+    # keep the trigger and the holder rim out of the way: only the lips respond
+    from dataclasses import replace
+
+    c = replace(c, recess=1.0, t_lip=-1.0, stop_depth=1.0, c_lip=0.0)
+    out = {"depth_mm": list(depths_mm), "N+": [], "N-": [], "gap+": [], "gap-": []}
+    d = -1e-4
+    kt = model.contact.stiffness
+    ct = model.contact.damping
+    for dm in depths_mm:
+        target = 1e-3 * dm
+        while d < target - 1e-12:
+            d = min(d + speed * step, target)
+            Cy = first - d
+            evaluate_cup(c, st, 0.0, Cy, nx, ny, 0.0, Cy + 0.02, 0.0, -speed, 0.0, mu, kt, ct, 0.0, rough, step)
+        out["N+"].append(st.fn_edge[0])
+        out["N-"].append(st.fn_edge[1])
+        out["gap+"].append(max(st.gap_edge[0] - 0.0, 0.0) if not st.edge_in[0] else 0.0)
+        out["gap-"].append(max(st.gap_edge[1] - 0.0, 0.0) if not st.edge_in[1] else 0.0)
+    return out
+
+
+#: depths [mm] of the tabulated characteristic and the vacuum levels [Pa] of its pressure share
+TABLE_DEPTHS_MM = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5)
+TABLE_DP = (20e3, 40e3, 60e3)
+#: (tilt [deg], dp [Pa]) cases reported beside the table (checks, not fitted)
+CHECK_CASES = ((10.0, 0.0), (20.0, 0.0), (0.0, 30e3))
+
+
+def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TABLE_DP):
+    """The reduced lip's edge law from the ANCF lip of an aligned cup: the static edge force
+    without vacuum ``force_N(depth)`` and the pressure length ``l(depth)`` [m] with which the
+    edge carries ``dp w l`` of the vacuum (least squares over ``dps``: ``sum(dp w (N_dp - N_0)) /
+    sum((dp w)^2)``; ``w`` the section width)."""
+    from cupmech.model.lip import lip_section
+
+    cup, _, _ = _designs()
+    w = lip_section(cup).width
+    d = [x for x in depths_mm if x > 0.0]
+    f0 = full_lip_response(0.0, 0.0, d, lip_elements=lip_elements)
+    n0 = [0.5 * (a + b) for a, b in zip(f0["N+"], f0["N-"])]
+    num = [0.0] * len(d)
+    den = 0.0
+    fulls = {}
+    for dp in dps:
+        f = full_lip_response(0.0, dp, d, lip_elements=lip_elements)
+        fulls[dp] = f
+        for i in range(len(d)):
+            num[i] += dp * w * (0.5 * (f["N+"][i] + f["N-"][i]) - n0[i])
+        den += (dp * w) ** 2
+    ell = [max(x / den, 0.0) for x in num]
+    # depth 0: the force vanishes, the pressure length extrapolates the first two points
+    l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
+    return {"depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+            "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
+
+
+def write_table(tab: dict, path) -> None:
+    """Write the table as ``geometry/reduced_lip_table.toml`` (SI arrays with their source)."""
+    from pathlib import Path
+
+    def arr(xs):
+        return "[" + ", ".join(f"{x:.6g}" for x in xs) + "]"
+
+    lines = ["# Edge law of the reduced (pseudo-rigid) lip of cupmech/model/cup.py, model.reduced_lip.law = \"ancf_table\".",
+             "# source = fitted: the static characteristic of the full model's ANCF lip (cupmech/model/lip.py), one edge of an",
+             "# aligned SS-Cup pressed by a flat surface at 0.02 m/s (active-set contact, friction from surface_glass.toml);",
+             "# pressure_length_m = l(depth): the edge carries dp * w * l of the chamber vacuum dp (w = section width), least",
+             f"# squares over dp = {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa.",
+             "# Written by `python -m cupmech.model.lipfit --write`; rerun it when the lip design or the ANCF lip changes.",
+             'name = "reduced lip edge table"',
+             'source = "fitted"',
+             'script = "python -m cupmech.model.lipfit --write"',
+             f"lip_elements = {tab['lip_elements']}",
+             f"width_m = {tab['width_m']:.6g}",
+             f"depth_m = {arr(tab['depth_m'])}",
+             f"force_N = {arr(tab['force_N'])}",
+             f"pressure_length_m = {arr(tab['pressure_length_m'])}", ""]
+    Path(path).write_text("\n".join(lines))
+
+
+
+
+def main(argv=None):
+    import argparse
+    import json
+    from pathlib import Path
+
+    from cupmech.design import geometry_dir
+
+    ap = argparse.ArgumentParser(prog="python -m cupmech.model.lipfit",
+                                 description="Tabulate the ANCF lip's edge law for the reduced lip and compare both.")
+    ap.add_argument("--lip-elements", type=int, default=4)
+    ap.add_argument("--write", action="store_true", help="write geometry/reduced_lip_table.toml")
+    ap.add_argument("--out", default=None, help="write the comparison (JSON) here")
+    a = ap.parse_args(argv)
+    tab = lip_table_from_full(a.lip_elements)
+    if a.write:
+        write_table(tab, geometry_dir() / "reduced_lip_table.toml")
+    print("depth [mm]  force [N]  pressure length [mm]")
+    for d, n, ell in zip(tab["depth_m"], tab["force_N"], tab["pressure_length_m"]):
+        print(f"  {1e3 * d:5.2f}  {n:7.3f}  {1e3 * ell:6.2f}")
+    checks = []
+    depths = (0.25, 0.5, 1.0, 2.0, 3.0, 4.0)
+    for tilt, dp in CHECK_CASES:
+        fr = full_lip_response(tilt, dp, depths, lip_elements=a.lip_elements)
+        rr = reduced_lip_response(tilt, dp, depths)
+        checks.append({"tilt_deg": tilt, "dp_Pa": dp, "full": fr, "reduced": rr})
+        print(f"check: tilt {tilt:g} deg, dp {dp:g} Pa (reduced / full)")
+        for i, d in enumerate(depths):
+            print(f"  {d:5.2f} mm  N+ {rr['N+'][i]:7.3f} / {fr['N+'][i]:7.3f}   N- {rr['N-'][i]:7.3f} / {fr['N-'][i]:7.3f}")
+    if a.out:
+        Path(a.out).write_text(json.dumps({"table": tab, "checks": checks}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

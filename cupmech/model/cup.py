@@ -533,7 +533,9 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
             # the same silicone pad contact as the holder rim (stiffness and damping)
             # (only on the stop b_max: below it the tip lies on the surface, ty = 0 up to
             # round-off)
-            pen = c.k_rim * (-ty) - c.c_rim * vty if (b >= bmax and ty < 0.0) else 0.0
+            # (the ANCF lip has no such stop: it bends past the holder face with the table's
+            # force until the holder rim meets it)
+            pen = c.k_rim * (-ty) - c.c_rim * vty if (b >= bmax and ty < 0.0 and not c.tab_d) else 0.0
             if pen < 0.0:
                 pen = 0.0
             if cp.active:

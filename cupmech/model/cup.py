@@ -255,11 +255,13 @@ def _lip_table_cached(path: str, mtime: float):
 
 def lip_table(name: str = "reduced_lip_table.toml"):
     """``(depth [m], force [N], pressure length [m])`` tuples of the reduced lip's edge law: the
-    ANCF lip's static characteristic (file in ``geometry/``, written by ``python -m
-    cupmech.model.lipfit --write``)."""
-    from cupmech.design.loader import resolve_design_path
+    ANCF lip's static characteristic, a model parameter fitted to the full model (file in
+    ``data/`` unless ``name`` is a path, written by ``python -m cupmech.model.lipfit --write``)."""
+    from cupmech.design.loader import data_dir
 
-    p = resolve_design_path(name, "reduced_lip_table.toml")
+    p = Path(name)
+    if not p.is_absolute() and not p.exists():
+        p = data_dir() / name
     return _lip_table_cached(str(p), p.stat().st_mtime if p.is_file() else 0.0)
 
 

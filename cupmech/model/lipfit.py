@@ -10,7 +10,7 @@ distance the surface has moved past the first touch of a lip's outer face -- bot
 and the seal gap [m] (> 0: the edge is off the surface).
 
 ``python -m cupmech.model.lipfit [--write] [--out FILE]`` tabulates the ANCF lip's edge law
-(:func:`lip_table_from_full`) -- with ``--write`` into ``geometry/reduced_lip_table.toml``, the
+(:func:`lip_table_from_full`) -- with ``--write`` into ``data/reduced_lip_table.toml``, the
 table the reduced lip uses (``model.reduced_lip``) -- and prints checks of the reduced lip against
 the ANCF lip on tilted and vacuum-loaded cases that the table was not built from.
 """
@@ -173,7 +173,7 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
 
 
 def write_table(tab: dict, path) -> None:
-    """Write the table as ``geometry/reduced_lip_table.toml`` (SI arrays with their source)."""
+    """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
     from pathlib import Path
 
     def arr(xs):
@@ -203,17 +203,17 @@ def main(argv=None):
     import json
     from pathlib import Path
 
-    from cupmech.design import geometry_dir
+    from cupmech.design import data_dir
 
     ap = argparse.ArgumentParser(prog="python -m cupmech.model.lipfit",
                                  description="Tabulate the ANCF lip's edge law for the reduced lip and compare both.")
     ap.add_argument("--lip-elements", type=int, default=4)
-    ap.add_argument("--write", action="store_true", help="write geometry/reduced_lip_table.toml")
+    ap.add_argument("--write", action="store_true", help="write data/reduced_lip_table.toml")
     ap.add_argument("--out", default=None, help="write the comparison (JSON) here")
     a = ap.parse_args(argv)
     tab = lip_table_from_full(a.lip_elements)
     if a.write:
-        write_table(tab, geometry_dir() / "reduced_lip_table.toml")
+        write_table(tab, data_dir() / "reduced_lip_table.toml")
     print("depth [mm]  force [N]  pressure length [mm]")
     for d, n, ell in zip(tab["depth_m"], tab["force_N"], tab["pressure_length_m"]):
         print(f"  {1e3 * d:5.2f}  {n:7.3f}  {1e3 * ell:6.2f}")

@@ -111,10 +111,6 @@ class ImpactRecord:
     sealed_cups_end: list = field(default_factory=list)
     ever_sealed: list = field(default_factory=list)
     peak_normal_force: float = 0.0
-    #: normal impulse of all contacts [N s] and the system's normal momentum toward the surface
-    #: at the first contact [N s] (the classifier tells a graze from an arrested approach)
-    contact_impulse: float = 0.0
-    approach_momentum: float = 0.0
     min_pressure: float = 0.0
     slider_angle_max: float = 0.0
     seal_losses: list = field(default_factory=list)
@@ -484,8 +480,6 @@ class ImpactModel:
         in_contact = fn_tot > 0.0 or any_edge
         if in_contact and rec.t_contact is None:
             rec.t_contact = t
-            rec.approach_momentum = max(-self.m_sys * bodies_vy(self), 0.0)
-        rec.contact_impulse += fn_tot * self.h
         if f_air > 0.0 and rec.t_collision is None:
             rec.t_collision = t
         adhesion = 0.0

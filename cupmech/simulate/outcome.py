@@ -11,14 +11,11 @@ mechanics did, recorded in :class:`cupmech.model.impact.ImpactRecord`:
     a cup sealed, its simulated vacuum passed the Sec. IV-D load check (perch, thrust cut), and
     after the hold phase the seal and the load check still held with the system at rest.
 ``a_failure`` / ``no_seal``
-    the cups pressed on the surface -- the contacts' normal impulse reached at least
-    :data:`ARREST_FRACTION` of the system's normal momentum at the first contact, so the
-    contact, not the thrust, stopped the approach -- but no cup ever had both lip edges on it:
-    the angle could not be accommodated.
+    the cups touched the surface but no cup ever had both lip edges on it: the angle could not
+    be accommodated.
 ``v_failure`` / ``no_activation``
-    no contact at all, a graze (a lighter contact than above, without a seal: the thrust
-    turned the approach round), or a cup lay flat on the surface but its trigger never opened
-    / no vacuum formed (contact too weak).
+    no contact at all, or a cup lay flat on the surface but its trigger never opened / no
+    vacuum formed (contact too weak).
 ``v_failure`` / ``bounce`` or ``peel``
     a cup sealed (and possibly perched) but lost its seal. At the last seal loss the airframe's
     velocity relative to the surface tells the mechanism: moving away along the normal faster
@@ -28,12 +25,7 @@ mechanics did, recorded in :class:`cupmech.model.impact.ImpactRecord`:
 
 from __future__ import annotations
 
-__all__ = ["classify", "OUTCOMES", "MODES", "ARREST_FRACTION"]
-
-#: a contact without a seal is an attitude failure only if its normal impulse reached this
-#: fraction of the approach momentum (half: the contact, not the thrust, did most of stopping
-#: the approach); a grazing touch that the thrust turns round is a velocity failure
-ARREST_FRACTION = 0.5
+__all__ = ["classify", "OUTCOMES", "MODES"]
 
 OUTCOMES = ("success", "v_failure", "a_failure", "diverged")
 MODES = ("held", "no_activation", "bounce", "peel", "collision", "no_seal", "solver")
@@ -53,8 +45,6 @@ def classify(rec) -> tuple[str, str]:
     if rec.t_contact is None or rec.never_contacted:
         return "v_failure", "no_activation"
     if not rec.ever_sealed:
-        if rec.contact_impulse < ARREST_FRACTION * rec.approach_momentum:
-            return "v_failure", "no_activation"
         return "a_failure", "no_seal"
     if rec.t_activation is None or (rec.t_perch is None and not rec.seal_losses):
         return "v_failure", "no_activation"

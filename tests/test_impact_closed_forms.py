@@ -12,7 +12,10 @@ from cupmech.physics.trigger import gap_for_force
 
 @pytest.fixture(scope="module")
 def cc():
-    return cup_constants(cupmech.load_cup(), cupmech.load_model_params())
+    """The pseudo-rigid lip with its closed-form spring (``model.reduced_lip.law = "prb"``)."""
+    m = cupmech.load_model_params()
+    m = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"law": "prb"})})
+    return cup_constants(cupmech.load_cup(), m)
 
 
 def test_trigger_gap_is_eq1_inverted(cc):

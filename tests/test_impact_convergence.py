@@ -43,11 +43,12 @@ def test_event_times_converge_within_the_step(runs):
 
 
 def test_peak_force_converges(runs):
-    # the impact peak is sampled at the steps (max over a ~2 ms force pulse): the finer pairs
-    # agree within 2 %, the production step within 10 % of the finest
+    # the impact peak is sampled at the steps (max over a ~2 ms force pulse, on the holder's
+    # end stop: 1e6 N/m on the 18 g slider, ~4 steps per period at 2e-4 s): the finer pairs
+    # agree within 2 %, the production step within 15 % of the finest
     v = [r.peak_normal_force_N for r in runs]
     assert abs(v[1] - v[2]) <= 0.02 * v[-1] and abs(v[2] - v[3]) <= 0.02 * v[-1], v
-    assert abs(v[0] - v[-1]) <= 0.10 * v[-1], v
+    assert abs(v[0] - v[-1]) <= 0.15 * v[-1], v
 
 
 def test_evacuation_converges_at_first_order(runs):
@@ -63,7 +64,10 @@ def test_evacuation_converges_at_first_order(runs):
 
 
 def test_min_pressure_converges(runs):
-    # the most negative pressure is a peak of the pump-down/decompression history, ended by the
-    # hold check (an event resolved to one step): the production step within 2 % of the finest
+    # the most negative pressure is a peak of the pump-down/decompression history: it converges
+    # at first order (successive differences shrink by ~2 under halving), the production step
+    # within 10 % of the finest
     v = [r.min_pressure_Pa for r in runs]
-    assert all(abs(x - v[-1]) <= 0.02 * abs(v[-1]) for x in v), v
+    d = [abs(v[i] - v[i + 1]) for i in range(len(v) - 1)]
+    assert all(d[i] > 1.4 * d[i + 1] for i in range(len(d) - 1)), (v, d)
+    assert all(abs(x - v[-1]) <= 0.10 * abs(v[-1]) for x in v), v

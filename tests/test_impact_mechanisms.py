@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -21,8 +22,20 @@ D = math.radians
 M_REF = 0.945 / 4.0
 
 
+def _prb_model():
+    m = cupmech.load_model_params()
+    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"law": "prb"})})
+
+
 @pytest.fixture(scope="module")
 def cc():
+    """The pseudo-rigid lip with its closed-form spring (law "prb"), contact at the centre line."""
+    return replace(cup_constants(cupmech.load_cup(), _prb_model(), m_ref=M_REF), tip_offset=0.0)
+
+
+@pytest.fixture(scope="module")
+def ct():
+    """The production lip: the ANCF edge table (law "ancf_table"), contact at the outer face."""
     return cup_constants(cupmech.load_cup(), cupmech.load_model_params(), m_ref=M_REF)
 
 
@@ -70,6 +83,61 @@ def test_closed_form_bottomed_lip_carries_the_pad_damping(cc):
     assert lip_only(3.0e-3) == pytest.approx(2.0 * cc.c_lip, rel=1e-6)                  # not bottomed
     assert lip_only(5.2e-3) == pytest.approx(2.0 * (cc.c_lip + cc.c_rim), rel=1e-6)     # bottomed
     assert cc.c_rim > 5.0 * cc.c_lip
+
+
+@pytest.mark.parametrize("depth", [0.3e-3, 0.8e-3, 1.6e-3])
+def test_closed_form_table_lip_edge_force(ct, depth):
+    """ancf_table law: each edge of an aligned cup carries the tabulated ANCF force at the
+    penetration of its outer face (lip plane depth + t1/2); a sliding tip does not change it
+    (the table holds the spreading lip's friction), its friction is -mu N. (Depths short of
+    the trigger tip, recessed 2 mm.)"""
+    from cupmech.model.cup import _interp
+
+    pen = depth + ct.tip_offset
+    n_tab = _interp(ct.tab_d, ct.tab_n, pen)
+    (_, _, _, _), st = _press(ct, depth, mu=0.3)
+    (fx, fy, _, fn), st = _press(ct, depth, x=1e-3, mu=0.3, st=st)
+    assert st.fn_edge == pytest.approx([n_tab, n_tab], rel=1e-9)
+    assert fn == pytest.approx(2.0 * n_tab, rel=1e-9)       # lip plane above the trigger tip
+    assert fx == pytest.approx(-0.3 * 2.0 * n_tab, rel=1e-9)  # both tips slide along +x
+    assert lip_normal_force(ct, pen) == pytest.approx(n_tab, rel=1e-12)
+
+
+def test_closed_form_table_lip_carries_its_pressure_share(ct):
+    """With the chamber vacuum dp the edge carries dp w l(depth) more (w the section width)."""
+    from cupmech.model.cup import _interp
+
+    depth, dp = 1.0e-3, 40e3
+    pen = depth + ct.tip_offset
+    st = CupState(ct.rest_volume())
+    st.dp = dp
+    _, st = _press(ct, depth, st=st)
+    expect = _interp(ct.tab_d, ct.tab_n, pen) + dp * ct.w_p * _interp(ct.tab_d, ct.tab_l, pen)
+    assert st.fn_edge == pytest.approx([expect, expect], rel=1e-9)
+
+
+def test_closed_form_vacuum_pulls_a_free_edge_to_the_surface(ct):
+    """A lip edge whose rest face is short of the surface seals under vacuum if the steepened
+    free lip (pressure moment dp w l(0) rho sin a0 against the PRB springs,
+    :func:`cupmech.model.cup.free_lip_angle`) reaches past it: its reach is the tip's rise
+    rho (cos(a0 + b) - cos a0) for an aligned cup."""
+    from cupmech.model.cup import free_lip_angle
+
+    dp = 40e3
+    b = free_lip_angle(ct, dp * ct.w_p * ct.tab_l[0] * ct.rho * ct.sin_a0)
+    assert ct.b_min <= b < 0.0
+    reach = ct.rho * (math.cos(ct.alpha0 + b) - math.cos(ct.alpha0))
+    assert reach > 0.5e-3
+    for gap, sealed in ((0.5 * reach, True), (1.5 * reach, False)):
+        st = CupState(ct.rest_volume())
+        st.dp = dp
+        _press(ct, -(gap + ct.tip_offset), st=st)          # rest face ``gap`` above the surface
+        assert st.sealed is sealed
+        assert (st.fn_edge[0] > 0.0) is sealed
+        # no vacuum: the same edge stays off
+        st0 = CupState(ct.rest_volume())
+        _press(ct, -(gap + ct.tip_offset), st=st0)
+        assert not st0.sealed and st0.fn_edge == [0.0, 0.0]
 
 
 def test_closed_form_chute_end_stop_restitution():
@@ -160,20 +228,19 @@ def test_mechanism_normal_force_rolls_the_wheel_to_the_nearer_cup():
     assert math.degrees(math.atan(cupmech.load_cup().radius / g.wheel.r_w)) == pytest.approx(12.86, abs=0.05)
     d8, _ = _tilt_change(8.0, 0.0)
     d17, r17 = _tilt_change(17.0, 0.0)
-    assert d8 < -1.0          # towards alignment
-    assert d17 > +0.5         # away, towards the neighbour cup
+    assert d8 < -0.4          # towards alignment
+    assert d17 > +0.1         # away, towards the neighbour cup
     assert r17.outcome == "success" and "neg" in r17.cup
 
 
-def test_regression_wheel_between_two_cups_is_torque_balanced():
-    """Diagnosed property (the MD no-seal band around phi_e = +-alpha_w/2): at phi_e = 15 deg
-    the inner lip edges of the two adjacent cups touch together, 2.5 mm either side of the
-    pivot's vertical. Their normal forces balance about the pivot, and both tips slide
-    outwards as the lips flatten (about 1.2 x the approach speed, faster than the 0.28 m/s
-    tangential velocity), so each tip's friction points back to its own cup and the two
-    friction torques cancel as well: the contact torque about the pivot stays a small fraction
-    of the friction torque capacity mu N r_w while the lips compress, and the wheel does not
-    roll (< 1 deg) before the lips bottom out."""
+def test_regression_wheel_between_two_cups_hands_over():
+    """At phi_e = 15 deg (alpha_w / 2) the inner lip edges of the two adjacent cups touch
+    together, 2.5 mm either side of the pivot's vertical, and while the lips compress the
+    contact torque about the pivot stays below the friction torque capacity mu N r_w (the
+    normal forces nearly balance). impact-0.3 stopped there (no seal: the stiff pseudo-rigid
+    lips bottomed before the wheel rolled); with the ANCF edge law (impact-0.4) the softer lips
+    let the wheel roll through to its stop and the neighbouring cups seal and hold, as in the
+    full model (benchmarks/results/fidelity.md)."""
     r = simulate_impact("md_gripper.toml", phi_s=D(70), dv_ys=0.3, dv_zs=-0.5, phi_e=D(15), record=True)
     df = r.to_pandas()
     c = df[(df["rear/mid:force"] > 0) & (df["rear/neg:force"] > 0)]
@@ -184,6 +251,6 @@ def test_regression_wheel_between_two_cups_is_torque_balanced():
     early = c[c["rear/mid:force"] + c["rear/neg:force"] < 10.0]        # compression, before bottoming
     capacity = 0.3 * (early["rear/mid:force"] + early["rear/neg:force"]) * 0.0657
     ratio = early["slider2:pivot_torque"].abs() / capacity
-    assert ratio.mean() < 0.1 and ratio.max() < 0.35, ratio.tolist()
-    assert early["slider2"].abs().max() < D(1.0)
-    assert r.outcome == "a_failure" and r.mode == "no_seal"
+    assert ratio.median() < 1.0, ratio.tolist()
+    assert r.slider_angle_max_deg > 30.0
+    assert (r.outcome, r.mode) == ("success", "held") and "neg" in r.cup

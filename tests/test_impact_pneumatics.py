@@ -133,7 +133,8 @@ def test_reduced_impact_runs_on_the_shared_network():
     assert m.pneu.vent_area > 0.0
     assert m.pneu.line_gauge() == pytest.approx(-PN.pump.max_vacuum, rel=1e-9)
     rec = m.run()
-    assert rec.held and rec.sealed_cups_end
+    # perched and still holding when the dynamic phase ends (the airframe may still creep)
+    assert rec.t_perch is not None and rec.hold_ok_end and rec.sealed_cups_end
     # the sealed cups (trigger open) follow the line: same gauge pressure, well evacuated
     gauges = dict(zip((c.name for c in m.cups), m.pneu.chamber_gauges()))
     for name in rec.sealed_cups_end:

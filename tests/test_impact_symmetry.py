@@ -31,7 +31,7 @@ def test_mirror_symmetry_on_a_static_floor(gripper, phi_e, dv_ys, dv_zs):
         assert sorted(_mirror_cup(c) for c in a.cup.split(",")) == sorted(b.cup.split(","))
 
 
-def _tilt_after_contact(nu, dt=0.010):
+def _tilt_after_contact(nu, dt=0.015):
     """Tilt [rad] of the first-touching (rear) middle cup relative to the surface normal, dt after contact."""
     r = simulate_impact("md_gripper.toml", phi_s=0.0, dv_ys=nu, dv_zs=-0.3, phi_e=D(10.0), record=True)
     df = r.to_pandas()

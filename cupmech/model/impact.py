@@ -284,6 +284,8 @@ class ImpactModel:
         n = len(self.cups)
         self._vols, self._gaps, self._leaks, self._zeros = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
         self._rest_volume = self.cc.rest_volume()
+        cc_ = self.cc
+        self._reach = cc_.R_tip + (cc_.L - cc_.h_l) + cc_.tip_offset + 1e-3
         self._consts = (s.surface.contact.mu, s.surface.contact.roughness_gap, model.contact.stiffness,
                         model.contact.damping)
         self._k_air = model.contact.airframe_stiffness
@@ -370,7 +372,10 @@ class ImpactModel:
         mu, rough, kt, cn = self._consts
         ct = cn
         cc = self.cc
-        reach = cc.R_tip + 1e-3
+        # a cup whose mouth centre is farther than this cannot touch: the mouth radius, the
+        # largest extension of a lip pulled straight along the axis (L - h_l, as a vacuum can
+        # pull the ANCF lip) and its outer face, plus 1 mm
+        reach = self._reach
         rest_v = self._rest_volume
         fn_tot = 0.0
         vols, gaps, leaks = self._vols, self._gaps, self._leaks
@@ -383,7 +388,7 @@ class ImpactModel:
             Cy = b.y + s * cu.cx + c * cu.cy
             cu.Cx, cu.Cy = Cx, Cy
             st = cu.state
-            if Cy > (reach if st.dp == 0.0 else reach + cc.h_ext):
+            if Cy > reach:
                 if st.f_normal != 0.0 or st.edge_in[0] or st.edge_in[1] or st.lip[0].active or st.lip[1].active:
                     for p in st.lip + st.rim + (st.trig,):
                         p.active = False

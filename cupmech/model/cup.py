@@ -17,13 +17,30 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
     ``r(s) = r0 + s sin alpha0``; the half ring's energy is
     ``U_h = (pi/2) E t (sin alpha - sin alpha0)^2 int_0^L s^2 / r(s) ds``.
 
-  When the undeformed tip would penetrate the surface, the skirt deflects so that its tip lies on
-  the surface; the normal force follows from virtual work of the massless lip including the tip
-  friction, ``N dT_n/dalpha + F_t dT_t/dalpha = U'(alpha)``: friction opposing the outward
-  slide of a flattening tip stiffens the lip, friction opposing its return softens it
-  (:func:`_lip_tip_contact`). A lip flattened onto the holder face (``alpha`` at its stop) and
-  still pressed is squeezed between holder and surface: the same pad contact (stiffness and
-  damping) as the holder rim.
+  The contact is at the lip's outer face, half a wall thickness (t1/2) beyond the centre-line
+  tip, as in the ANCF lip. When the undeformed face would penetrate the surface, the skirt
+  deflects (PRB angle ``b``) so that its tip lies on the surface; that fixes the tip's path and
+  its friction. The edge's normal force has two laws (``model.reduced_lip.law``):
+
+  - ``"ancf_table"`` (default): the full model's ANCF lip tabulated -- the static edge force
+    ``N0(d)`` of an aligned cup at the penetration ``d`` of the rest face, and the share
+    ``dp w l(d)`` of the chamber vacuum ``dp`` that the edge carries to the surface
+    (``data/reduced_lip_table.toml``, written by :mod:`cupmech.model.lipfit`). The table holds
+    the friction of the spreading lip, so no friction coupling is added; the lip bends past the
+    holder face with the table's force until the holder rim meets it.
+  - ``"prb"``: the closed-form PRB spring, by virtual work of the massless lip including the
+    tip friction, ``N dT_n/dalpha + F_t dT_t/dalpha = U'(alpha) + M_p``: friction opposing the
+    outward slide of a flattening tip stiffens the lip, friction opposing its return softens
+    it (:func:`_lip_tip_contact`); a lip flattened onto the holder face is squeezed like the
+    holder-rim pad. (impact-0.3; ~3-5x stiffer than the ANCF lip over the first 2 mm.)
+
+  The vacuum loads the lips (both laws): the atmosphere presses a lip's outer face toward the
+  chamber, a moment ``M_p`` about the PRB pivot that steepens a free edge (``b < 0``, bounded by
+  the cup axis; :func:`free_lip_angle`). An edge whose rest face is short of the surface but
+  whose steepened lip reaches it stays on it -- it seals and carries the pressure share in
+  proportion to how far it reaches past -- which is how a sealed, vacuum-loaded cup keeps its
+  high edge down while it tilts (the ANCF lip holds to ~22-25 deg, the impact-0.3 lip, which
+  could only flatten, opened at ~12 deg).
 * **the trigger cup tip** at ``(0, -recess)``: the surface loads it only after the lip has
   deflected by ``recess``. The trigger cup is the lever of Eq. (1): a force F_n on its rim
   turns the sealing belt about the thin neck by ``theta = F_n (R - r) / k``, so its rim gives
@@ -35,8 +52,8 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
   frictionless), shared with the full model.
 
 The chamber is the truncated cone between the holder root plane and the surface plus the
-trigger-cup interior. Its opening: a lip edge whose undeformed tip stays more than
-``roughness_gap`` above the surface leaves a leak; the leak area is ``pi R_tip (g_+ + g_-)``
+trigger-cup interior. Its opening: a lip edge whose face (undeformed, or steepened by the
+vacuum) stays more than ``roughness_gap`` above the surface leaves a leak; the leak area is ``pi R_tip (g_+ + g_-)``
 (a linearly varying gap around the mouth, mean gap g/2 over the circumference).
 
 All friction is Coulomb with a tangential stick spring (Cundall-Strack spring-slider), which is

@@ -532,9 +532,8 @@ class ImpactModel:
                     return False
                 if not sealed_names:
                     return False
-            if not sealed_names and not any_edge:
-                rec.separated = True
-                return False
+            # (an unsealed cup that left the surface after the perch ends the run only through
+            # the general separation test below: the airframe may be rotating onto another cup)
         if rec.t_contact is not None and not in_contact and a.vy > 0.0:
             low = min(min(cu.state.gap_edge) for cu in self.cups)
             if low > 5e-3:

@@ -1,0 +1,69 @@
+"""The reduced lip's edge law (``data/reduced_lip_table.toml``) against the full model's ANCF lip.
+
+The table is a model parameter fitted to the full model by ``python -m cupmech.model.lipfit
+--write``; these tests check that the shipped table still is what the ANCF lip gives (it goes
+stale when the lip design or the ANCF model changes) and that a broken table is refused.
+"""
+
+import math
+
+import pytest
+
+import cupmech
+from cupmech.design import data_dir
+from cupmech.errors import CupmechInputError
+from cupmech.model.cup import _interp, cup_constants, lip_table
+from cupmech.model.lip import lip_section
+from cupmech.model.lipfit import full_lip_response
+
+
+def test_table_records_its_source():
+    import tomllib
+
+    raw = tomllib.loads((data_dir() / "reduced_lip_table.toml").read_text())
+    assert raw["source"] == "fitted" and "cupmech.model.lipfit" in raw["script"]
+    d, n, ell = lip_table()
+    assert d[0] == 0.0 and all(b > a for a, b in zip(d, d[1:]))
+    assert n[0] == 0.0 and min(n) >= 0.0 and min(ell) > 0.0
+    # the default model uses it
+    assert cup_constants(cupmech.load_cup(), cupmech.load_model_params()).tab_d == d
+
+
+@pytest.fixture(scope="module")
+def ancf():
+    depths = (0.5, 1.0, 2.0, 3.0)
+    return depths, full_lip_response(0.0, 0.0, depths), full_lip_response(0.0, 40e3, depths)
+
+
+def test_table_is_the_ancf_edge_force(ancf):
+    """Validation: the tabulated force is the ANCF lip's (aligned cup, no vacuum) within 3 %
+    + 5 mN (the sampled force of the discretised lip moves by a few per cent between two
+    contact-point switches; the table takes a median over 0.2 mm)."""
+    depths, f0, _ = ancf
+    d, n, _ = lip_table()
+    for i, dm in enumerate(depths):
+        full = 0.5 * (f0["N+"][i] + f0["N-"][i])
+        assert _interp(d, n, 1e-3 * dm) == pytest.approx(full, rel=0.03, abs=5e-3), dm
+
+
+def test_table_is_the_ancf_pressure_share(ancf):
+    """Validation: the vacuum share dp w l(depth) is the ANCF lip's at 40 kPa within 8 % (the
+    table is a least-squares fit over 20/40/60 kPa)."""
+    depths, f0, f40 = ancf
+    d, n, ell = lip_table()
+    w = lip_section(cupmech.load_cup()).width
+    for i, dm in enumerate(depths):
+        full = 0.5 * (f40["N+"][i] + f40["N-"][i]) - 0.5 * (f0["N+"][i] + f0["N-"][i])
+        assert 40e3 * w * _interp(d, ell, 1e-3 * dm) == pytest.approx(full, rel=0.08), dm
+
+
+def test_broken_table_is_refused(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('depth_m = [0.0, 0.002, 0.001]\nforce_N = [0.0, 0.1, 0.2]\npressure_length_m = [0.003, 0.004, 0.005]\n')
+    with pytest.raises(CupmechInputError, match="depth_m"):
+        lip_table(str(bad))
+    missing = tmp_path / "missing.toml"
+    missing.write_text('depth_m = [0.0, 0.001]\n')
+    with pytest.raises(CupmechInputError, match="needs numeric arrays"):
+        lip_table(str(missing))
+    assert math.isfinite(lip_table()[1][-1])

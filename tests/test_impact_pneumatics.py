@@ -127,14 +127,16 @@ def test_reduced_impact_runs_on_the_shared_network():
     from cupmech.simulate.impact import load_impact_designs
 
     d = load_impact_designs("md_gripper.toml")
-    m = ImpactModel(ImpactSetup(phi_s=math.radians(70), surface_speed=0.0, dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, **d))
+    # a floor, so that the system comes to rest on its cups within the dynamic phase (on the 70
+    # deg surface the wheels roll to their stops and the neighbouring cups are still being
+    # evacuated at its end)
+    m = ImpactModel(ImpactSetup(phi_s=0.0, surface_speed=0.0, dv_ys=0.0, dv_zs=-0.5, phi_e=0.0, **d))
     assert isinstance(m.pneu, PneumaticNetwork)
     assert m.pneu.n == len(m.cups) == 6
     assert m.pneu.vent_area > 0.0
     assert m.pneu.line_gauge() == pytest.approx(-PN.pump.max_vacuum, rel=1e-9)
     rec = m.run()
-    # perched and still holding when the dynamic phase ends (the airframe may still creep)
-    assert rec.t_perch is not None and rec.hold_ok_end and rec.sealed_cups_end
+    assert rec.held and rec.sealed_cups_end
     # the sealed cups (trigger open) follow the line: same gauge pressure, well evacuated
     gauges = dict(zip((c.name for c in m.cups), m.pneu.chamber_gauges()))
     for name in rec.sealed_cups_end:

@@ -22,7 +22,7 @@ def test_table_records_its_source():
 
     raw = tomllib.loads((data_dir() / "reduced_lip_table.toml").read_text())
     assert raw["source"] == "fitted" and "cupmech.model.lipfit" in raw["script"]
-    d, n, ell = lip_table()
+    d, n, ell = lip_table()[:3]
     assert d[0] == 0.0 and all(b > a for a, b in zip(d, d[1:]))
     assert n[0] == 0.0 and min(n) >= 0.0 and min(ell) > 0.0
     # the default model uses it
@@ -40,7 +40,7 @@ def test_table_is_the_ancf_edge_force(ancf):
     + 5 mN (the sampled force of the discretised lip moves by a few per cent between two
     contact-point switches; the table takes a median over 0.2 mm)."""
     depths, f0, _ = ancf
-    d, n, _ = lip_table()
+    d, n, _ = lip_table()[:3]
     for i, dm in enumerate(depths):
         full = 0.5 * (f0["N+"][i] + f0["N-"][i])
         assert _interp(d, n, 1e-3 * dm) == pytest.approx(full, rel=0.03, abs=5e-3), dm
@@ -50,7 +50,7 @@ def test_table_is_the_ancf_pressure_share(ancf):
     """Validation: the vacuum share dp w l(depth) is the ANCF lip's at 40 kPa within 8 % (the
     table is a least-squares fit over 20/40/60 kPa)."""
     depths, f0, f40 = ancf
-    d, n, ell = lip_table()
+    d, n, ell = lip_table()[:3]
     w = lip_section(cupmech.load_cup()).width
     for i, dm in enumerate(depths):
         full = 0.5 * (f40["N+"][i] + f40["N-"][i]) - 0.5 * (f0["N+"][i] + f0["N-"][i])

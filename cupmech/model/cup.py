@@ -153,6 +153,8 @@ class CupConstants:
     tab_d: tuple = ()
     tab_n: tuple = ()
     tab_l: tuple = ()
+    tab_dp: tuple = ()
+    tab_e: tuple = ()
     stop_depth: float = 1.0e-3
     k_stop: float = 0.0
     c_stop: float = 0.0
@@ -219,6 +221,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         sin_a0=math.sin(a0), cos_a0=math.cos(a0), b_max=0.5 * math.pi - a0,
         w_p=w, b_min=-a0,
         tab_d=tab[0] if tab else (), tab_n=tab[1] if tab else (), tab_l=tab[2] if tab else (),
+        tab_dp=tab[3] if tab else (), tab_e=tab[4] if tab else (),
         # largest axial reach of a fully steepened tip beyond the lip plane (a = 0)
         h_ext=(L - PRB_GAMMA * L) * math.cos(a0) + PRB_GAMMA * L - h_l,
     )
@@ -267,11 +270,17 @@ def _lip_table_cached(path: str, mtime: float):
         raise CupmechInputError(f"{path}: depth_m must start at 0 and increase, arrays of equal length >= 2")
     if any(x < 0.0 for x in n + ell):
         raise CupmechInputError(f"{path}: force_N and pressure_length_m must be >= 0")
-    return d, n, ell
+    # optional: free axial reach [m] of a lip edge under the vacuum [Pa]
+    dp = tuple(float(x) for x in raw.get("reach_dp_Pa", ()))
+    e = tuple(float(x) for x in raw.get("reach_m", ()))
+    if len(dp) != len(e) or (dp and (len(dp) < 2 or dp[0] != 0.0 or any(b <= a for a, b in zip(dp, dp[1:])))):
+        raise CupmechInputError(f"{path}: reach_dp_Pa must start at 0 and increase, reach_m of the same length")
+    return d, n, ell, dp, e
 
 
 def lip_table(name: str = "reduced_lip_table.toml"):
-    """``(depth [m], force [N], pressure length [m])`` tuples of the reduced lip's edge law: the
+    """``(depth [m], force [N], pressure length [m], vacuum [Pa], free reach [m])`` tuples of
+    the reduced lip's edge law (the last two empty when the file has no reach table): the
     ANCF lip's static characteristic, a model parameter fitted to the full model (file in
     ``data/`` unless ``name`` is a path, written by ``python -m cupmech.model.lipfit --write``)."""
     from cupmech.design.loader import data_dir
@@ -437,7 +446,15 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
         # pressure moment about the PRB pivot; with the ANCF table, the one whose tip share at
         # rest is the table's dp w l(0)
         m_p = dp * c.w_p * (c.tab_l[0] * c.rho * c.sin_a0 if c.tab_d else 0.5 * c.rho * c.rho)
-        b_free = free_lip_angle(c, m_p)
+        if c.tab_dp:
+            # the ANCF lip's free axial reach under the vacuum (table), as a PRB steepening
+            e = _interp(c.tab_dp, c.tab_e, dp) if dp < c.tab_dp[-1] else c.tab_e[-1]
+            ca = c.cos_a0 + e / c.rho
+            b_free = (math.acos(ca) if ca < 1.0 else 0.0) - c.alpha0
+            if b_free < c.b_min:
+                b_free = c.b_min
+        else:
+            b_free = free_lip_angle(c, m_p)
         reach_p = 2.0 * c.rho * math.sin(-0.5 * b_free)
     else:
         m_p = b_free = reach_p = 0.0

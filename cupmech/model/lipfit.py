@@ -168,8 +168,60 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     ell = [max(x / den, 0.0) for x in num]
     # depth 0: the force vanishes, the pressure length extrapolates the first two points
     l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
+    rdp, reach = free_reach_from_full(lip_elements)
     return {"depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+            "reach_dp_Pa": rdp, "reach_m": reach,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
+
+
+#: vacuum levels [Pa] of the free-reach table
+REACH_DP = (0.0, 5e3, 10e3, 20e3, 30e3, 40e3, 50e3, 60e3)
+
+
+def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03):
+    """Axial reach [m] of a free (unsupported) ANCF lip edge under the vacuum ``dp``: the
+    pressure ramps up quasi-statically (over ``ramp`` s per 60 kPa) on a fixed cup with no
+    surface in reach; the edge's displacement along the cup axis at each level."""
+    import numpy as np
+    from exudyn.itemInterface import ObjectGround
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount
+
+    cup, model, surface = _designs()
+    sc, mbs = _exu.new_system()
+    og = mbs.AddObject(ObjectGround())
+    plane = Plane(point=(0.0, -0.05), normal=(0.0, 1.0))
+    hs = []
+    for side in (+1, -1):
+        root, ang = lip_mount(cup, side)
+        hs.append(add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model,
+                               surface=surface, plane=plane, side=side, n_elements=lip_elements, active_set=True))
+    dp_max = max(dps)
+    t_end = ramp * dp_max / 60e3
+    state = {"dp": 0.0}
+
+    def pre(mbs, t):
+        state["dp"] = dp_max * min(t / t_end, 1.0)
+        for h in hs:
+            h.set_pressure_difference(mbs, state["dp"])
+        return True
+
+    mbs.SetPreStepUserFunction(pre)
+    mbs.Assemble()
+    tip0 = hs[0].tip_position(mbs)
+    ss = _exu.dynamic_settings(model, end_time=t_end)
+    t0, out = 0.0, []
+    for dp in dps:
+        t1 = t_end * dp / dp_max
+        if t1 > t0:
+            ss.timeIntegration.startTime, ss.timeIntegration.endTime = t0, t1
+            ss.timeIntegration.numberOfSteps = max(1, int(round((t1 - t0) / model.solver.step_size)))
+            mbs.SolveDynamic(ss, updateInitialValues=True)
+            t0 = t1
+        # the cup looks along -y: reach = how far the edge moved along -y
+        out.append(max(float(tip0[1] - hs[0].tip_position(mbs)[1]), 0.0))
+    return list(dps), out
 
 
 def write_table(tab: dict, path) -> None:
@@ -192,7 +244,10 @@ def write_table(tab: dict, path) -> None:
              f"width_m = {tab['width_m']:.6g}",
              f"depth_m = {arr(tab['depth_m'])}",
              f"force_N = {arr(tab['force_N'])}",
-             f"pressure_length_m = {arr(tab['pressure_length_m'])}", ""]
+             f"pressure_length_m = {arr(tab['pressure_length_m'])}",
+             "# free axial reach of an unsupported lip edge under the vacuum (pressure ramped quasi-statically)",
+             f"reach_dp_Pa = {arr(tab['reach_dp_Pa'])}",
+             f"reach_m = {arr(tab['reach_m'])}", ""]
     Path(path).write_text("\n".join(lines))
 
 

@@ -278,7 +278,7 @@ def _grippers(summary):
 
 
 def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | None,
-                   characteristic: dict | None = None) -> None:
+                   characteristic: dict | None = None, step_check: dict | None = None) -> None:
     ov = summary["overall"]["agreement"]
     lines = ["# Fidelity agreement: reduced vs full impact model", "",
              f"{meta['machine']}; {meta['date']}; validation set: Latin hypercube n = {meta['n']} (seed "
@@ -350,6 +350,15 @@ def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | 
         lines.append("")
         lines.append(f"Median wall time of the re-run impacts: {_fmt(w['coarse'])} s ({meta['lip_elements']} elements) vs "
                      f"{_fmt(w['fine'])} s ({element_check['elements']} elements).")
+    if step_check:
+        def pct(x):
+            return f"{x['outcome_agree']}/{x['n']} ({100 * x['outcome_fraction']:.1f} %)"
+
+        lines += ["", "## Step check: reduced model at its step h and at h/4", "",
+                  "How far the outcome itself is converged in the step (a floor for any reduced-vs-full agreement):", "",
+                  f"- reduced(h) vs reduced(h/4): {pct(step_check['self'])} identical outcomes;",
+                  f"- reduced(h/4) vs full: {pct(step_check['fine_vs_full'])};",
+                  f"- reduced(h) vs full on the same points: {pct(step_check['coarse_vs_full'])}."]
     if characteristic:
         ch = characteristic
         lines += ["", "## Lip force-compression characteristic (aligned cup, both edges, static)", "",
@@ -385,6 +394,8 @@ def main(argv=None) -> int:
     ap.add_argument("--lip-elements", type=int, default=4, help="ANCF elements per lip side of the full model (0: design file)")
     ap.add_argument("--element-check", type=int, default=0, metavar="K",
                     help="re-run the first K points per gripper with the design file's element count")
+    ap.add_argument("--step-check", type=int, default=0, metavar="K",
+                    help="re-run the first K points per gripper with the reduced model at a quarter of its step")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "fidelity"))
     ap.add_argument("--note", action="append", default=[], help="free-text note for the report (repeatable)")
     ap.add_argument("--no-characteristic", action="store_true", help="skip the static lip force-compression comparison")
@@ -397,9 +408,18 @@ def main(argv=None) -> int:
     if a.element_check:
         check_tasks = make_tasks(pts[:a.element_check], a.grippers, phi_s_deg=a.phi_s, lip_elements=0,
                                  fidelities=("full",), tag="-design-elements")
+    step_tasks = []
+    if a.step_check:
+        from cupmech.design import load_model_params
+
+        h_fine = 0.25 * load_model_params().solver.reduced_step_size
+        step_tasks = make_tasks(pts[:a.step_check], a.grippers, phi_s_deg=a.phi_s, fidelities=("reduced",),
+                                tag="-quarter-step")
+        for t in step_tasks:
+            t["overrides"] = {"model:solver.reduced_step_size": h_fine}
     load0 = _load()
     t0 = time.perf_counter()
-    results = run_tasks(tasks + check_tasks, a.workers)
+    results = run_tasks(tasks + check_tasks + step_tasks, a.workers)
     wall = time.perf_counter() - t0
     rows = pair_rows(tasks, results)
     summary = summarise(rows)
@@ -426,6 +446,23 @@ def main(argv=None) -> int:
                          "wall_time_s": {"coarse": _quantile([c["coarse_wall_time_s"] for c in crow], 0.5),
                                          "fine": _quantile([c["fine_wall_time_s"] for c in crow], 0.5)},
                          "rows": crow}
+    step_check = None
+    if step_tasks:
+        fine = {(t["_gripper"], t["_index"]): results[t["point_id"]] for t in step_tasks}
+        srow = []
+        for r in rows:
+            f = fine.get((r["gripper"], r["index"]))
+            if f is None:
+                continue
+            c = {"gripper": r["gripper"], "index": r["index"]}
+            for k in ("outcome", "mode", "wall_time_s", *METRICS):
+                c[f"coarse_{k}"] = r[f"reduced_{k}"]
+                c[f"fine_{k}"] = f.get(k)
+                c[f"full_{k}"] = r[f"full_{k}"]
+            srow.append(c)
+        step_check = {"step_ratio": 0.25, "self": agreement(srow, "coarse", "fine"),
+                      "fine_vs_full": agreement(srow, "fine", "full"),
+                      "coarse_vs_full": agreement(srow, "coarse", "full"), "rows": srow}
     meta = {"n": a.n, "seed": a.seed, "grippers": [Path(g).stem for g in a.grippers], "phi_s_deg": a.phi_s,
             "lip_elements": a.lip_elements, "workers": a.workers, "total_wall_s": wall,
             "machine": f"{platform.processor() or platform.machine()}, Python {platform.python_version()}",
@@ -434,9 +471,9 @@ def main(argv=None) -> int:
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps({"meta": meta, "summary": summary, "element_check": element_check,
-                                                    "lip_characteristic": characteristic, "rows": rows},
-                                                   indent=1, default=str))
-    write_markdown(out.with_suffix(".md"), meta, summary, element_check, characteristic)
+                                                    "step_check": step_check, "lip_characteristic": characteristic,
+                                                    "rows": rows}, indent=1, default=str))
+    write_markdown(out.with_suffix(".md"), meta, summary, element_check, characteristic, step_check)
     ov = summary["overall"]["agreement"]
     print(f"outcome agreement: {ov['outcome_agree']}/{ov['n']} = {100 * ov['outcome_fraction']:.1f} % "
           f"(Wilson 95 % {100 * ov['outcome_wilson95'][0]:.1f}-{100 * ov['outcome_wilson95'][1]:.1f} %); "

@@ -285,7 +285,8 @@ class ImpactModel:
         self._vols, self._gaps, self._leaks, self._zeros = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
         self._rest_volume = self.cc.rest_volume()
         cc_ = self.cc
-        self._reach = cc_.R_tip + (cc_.L - cc_.h_l) + cc_.tip_offset + 1e-3
+        self._reach = cc_.R_tip + cc_.tip_offset + 1e-3
+        self._reach_vac = self._reach + (cc_.L - cc_.h_l)
         self._consts = (s.surface.contact.mu, s.surface.contact.roughness_gap, model.contact.stiffness,
                         model.contact.damping)
         self._k_air = model.contact.airframe_stiffness
@@ -372,10 +373,10 @@ class ImpactModel:
         mu, rough, kt, cn = self._consts
         ct = cn
         cc = self.cc
-        # a cup whose mouth centre is farther than this cannot touch: the mouth radius, the
-        # largest extension of a lip pulled straight along the axis (L - h_l, as a vacuum can
-        # pull the ANCF lip) and its outer face, plus 1 mm
-        reach = self._reach
+        # a cup whose mouth centre is farther than this cannot touch: the mouth radius and the
+        # lip's outer face plus 1 mm, and under a vacuum the largest extension of a lip pulled
+        # straight along the axis (L - h_l, as the vacuum can pull the ANCF lip)
+        reach, reach_vac = self._reach, self._reach_vac
         rest_v = self._rest_volume
         fn_tot = 0.0
         vols, gaps, leaks = self._vols, self._gaps, self._leaks
@@ -388,7 +389,7 @@ class ImpactModel:
             Cy = b.y + s * cu.cx + c * cu.cy
             cu.Cx, cu.Cy = Cx, Cy
             st = cu.state
-            if Cy > reach:
+            if Cy > (reach if st.dp == 0.0 else reach_vac):
                 if st.f_normal != 0.0 or st.edge_in[0] or st.edge_in[1] or st.lip[0].active or st.lip[1].active:
                     for p in st.lip + st.rim + (st.trig,):
                         p.active = False

@@ -254,6 +254,24 @@ def lip_characteristic(depths_mm=(0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0), lip_eleme
             "lip_axial_depth_mm": 1e3 * cc.h_l}
 
 
+def robust_agreement(rows, element_check, step_check) -> dict | None:
+    """Agreement on the points whose outcome survives both models' own refinement (the full
+    model at the design file's element count, the reduced model at a quarter step): overall and
+    per gripper, ``{key: agreement dict}`` (None without both checks)."""
+    if not element_check or not step_check:
+        return None
+    ec = {(r["gripper"], r["index"]): r for r in element_check["rows"]}
+    sc = {(r["gripper"], r["index"]): r for r in step_check["rows"]}
+    keep = [r for r in rows if (r["gripper"], r["index"]) in ec and (r["gripper"], r["index"]) in sc
+            and ec[(r["gripper"], r["index"])]["coarse_outcome"] == ec[(r["gripper"], r["index"])]["fine_outcome"]
+            and sc[(r["gripper"], r["index"])]["coarse_outcome"] == sc[(r["gripper"], r["index"])]["fine_outcome"]]
+    out = {"overall": agreement(keep), "points": len(keep), "of": len(rows)}
+    for g in sorted({r["gripper"] for r in rows}):
+        kg = [r for r in keep if r["gripper"] == g]
+        out[g] = agreement(kg) if kg else None
+    return out
+
+
 def categories(rows, a: str = "reduced", b: str = "full"):
     """Counts of the disagreeing (outcome/mode, outcome/mode) pairs, most frequent first."""
     c: dict = {}
@@ -274,7 +292,7 @@ def _fmt(x, nd=3):
 
 
 def _grippers(summary):
-    return [g for g in summary if g not in ("overall", "disagreements", "categories")]
+    return [g for g in summary if g not in ("overall", "disagreements", "categories", "robust")]
 
 
 def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | None,
@@ -350,6 +368,16 @@ def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | 
         lines.append("")
         lines.append(f"Median wall time of the re-run impacts: {_fmt(w['coarse'])} s ({meta['lip_elements']} elements) vs "
                      f"{_fmt(w['fine'])} s ({element_check['elements']} elements).")
+    robust = summary.get("robust")
+    if robust:
+        def pc(x):
+            return f"{x['outcome_agree']}/{x['n']} ({100 * x['outcome_fraction']:.1f} %)" if x else "-"
+
+        lines += ["", "## Agreement on refinement-robust points", "",
+                  f"{robust['points']} of {robust['of']} points keep their outcome under both models' own refinement "
+                  "(full: design-file elements; reduced: a quarter step). On them the reduced model reproduces the "
+                  f"full model's outcome on {pc(robust['overall'])}; "
+                  + "; ".join(f"{g}: {pc(robust[g])}" for g in _grippers(summary) if g in robust) + "."]
     if step_check:
         def pct(x):
             return f"{x['outcome_agree']}/{x['n']} ({100 * x['outcome_fraction']:.1f} %)"
@@ -399,8 +427,20 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "fidelity"))
     ap.add_argument("--note", action="append", default=[], help="free-text note for the report (repeatable)")
     ap.add_argument("--no-characteristic", action="store_true", help="skip the static lip force-compression comparison")
+    ap.add_argument("--render", metavar="JSON", default=None,
+                    help="only re-write the markdown report of an earlier run's JSON (next to it)")
     a = ap.parse_args(argv)
     import os
+
+    if a.render:
+        src = Path(a.render)
+        d = json.loads(src.read_text())
+        d["summary"]["robust"] = robust_agreement(d["rows"], d.get("element_check"), d.get("step_check"))
+        src.write_text(json.dumps(d, indent=1, default=str))
+        write_markdown(src.with_suffix(".md"), d["meta"], d["summary"], d.get("element_check"),
+                       d.get("lip_characteristic"), d.get("step_check"))
+        print(f"wrote {src.with_suffix('.md')}")
+        return 0
 
     pts = validation_set(a.n, a.seed)
     tasks = make_tasks(pts, a.grippers, phi_s_deg=a.phi_s, lip_elements=a.lip_elements)
@@ -463,6 +503,7 @@ def main(argv=None) -> int:
         step_check = {"step_ratio": 0.25, "self": agreement(srow, "coarse", "fine"),
                       "fine_vs_full": agreement(srow, "fine", "full"),
                       "coarse_vs_full": agreement(srow, "coarse", "full"), "rows": srow}
+    summary["robust"] = robust_agreement(rows, element_check, step_check)
     meta = {"n": a.n, "seed": a.seed, "grippers": [Path(g).stem for g in a.grippers], "phi_s_deg": a.phi_s,
             "lip_elements": a.lip_elements, "workers": a.workers, "total_wall_s": wall,
             "machine": f"{platform.processor() or platform.machine()}, Python {platform.python_version()}",

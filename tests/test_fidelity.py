@@ -45,6 +45,22 @@ def test_closed_form_wilson_interval():
     assert (lo, hi) == pytest.approx((0.5 - h, 0.5 + h), rel=1e-12)
 
 
+def test_closed_form_robust_agreement_keeps_points_stable_under_refinement():
+    rows = [dict(_row("success", "success"), index=0), dict(_row("success", "v_failure"), index=1),
+            dict(_row("v_failure", "v_failure"), index=2), dict(_row("a_failure", "success"), index=3)]
+    # point 1 flips under the full model's refinement, point 3 under the reduced model's
+    ec = {"rows": [{"gripper": "g", "index": i, "coarse_outcome": o, "fine_outcome": f}
+                   for i, o, f in ((0, "success", "success"), (1, "v_failure", "success"),
+                                   (2, "v_failure", "v_failure"), (3, "success", "success"))]}
+    sc = {"rows": [{"gripper": "g", "index": i, "coarse_outcome": o, "fine_outcome": f}
+                   for i, o, f in ((0, "success", "success"), (1, "success", "success"),
+                                   (2, "v_failure", "v_failure"), (3, "a_failure", "success"))]}
+    r = fa.robust_agreement(rows, ec, sc)
+    assert (r["points"], r["of"]) == (2, 4)
+    assert (r["overall"]["n"], r["overall"]["outcome_agree"]) == (2, 2)
+    assert fa.robust_agreement(rows, None, sc) is None
+
+
 def test_closed_form_agreement_confusion_and_metrics():
     rows = [_row("success", "success", reduced_peak_normal_force_N=110.0, full_peak_normal_force_N=100.0,
                  reduced_min_pressure_Pa=-50e3, full_min_pressure_Pa=-40e3),

@@ -254,6 +254,26 @@ def lip_characteristic(depths_mm=(0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0), lip_eleme
             "lip_axial_depth_mm": 1e3 * cc.h_l}
 
 
+def refinement_rows(rows, fine_tasks, results, fidelity: str, keep_full: bool = False):
+    """Rows ``coarse_*`` (this run's ``fidelity`` results) beside ``fine_*`` (the re-run of the
+    same point in ``fine_tasks``), and with ``keep_full`` the full model's as ``full_*``, for
+    the points that were re-run."""
+    fine = {(t["_gripper"], t["_index"]): results[t["point_id"]] for t in fine_tasks}
+    out = []
+    for r in rows:
+        f = fine.get((r["gripper"], r["index"]))
+        if f is None:
+            continue
+        c = {"gripper": r["gripper"], "index": r["index"]}
+        for k in ("outcome", "mode", "wall_time_s", *METRICS):
+            c[f"coarse_{k}"] = r[f"{fidelity}_{k}"]
+            c[f"fine_{k}"] = f.get(k)
+            if keep_full:
+                c[f"full_{k}"] = r[f"full_{k}"]
+        out.append(c)
+    return out
+
+
 def robust_agreement(rows, element_check, step_check) -> dict | None:
     """Agreement on the points whose outcome survives both models' own refinement (the full
     model at the design file's element count, the reduced model at a quarter step): overall and
@@ -469,17 +489,7 @@ def main(argv=None) -> int:
     if check_tasks:
         from cupmech.design import load_model_params
 
-        fine = {(t["_gripper"], t["_index"]): results[t["point_id"]] for t in check_tasks}
-        crow = []
-        for r in rows:
-            f = fine.get((r["gripper"], r["index"]))
-            if f is None:
-                continue
-            c = {"gripper": r["gripper"], "index": r["index"]}
-            for k in ("outcome", "mode", "wall_time_s", *METRICS):
-                c[f"coarse_{k}"] = r[f"full_{k}"]
-                c[f"fine_{k}"] = f.get(k)
-            crow.append(c)
+        crow = refinement_rows(rows, check_tasks, results, "full")
         element_check = {"elements": int(load_model_params().lip.elements),
                          "agreement": agreement(crow, "coarse", "fine"),
                          "metrics": metric_differences(crow, "coarse", "fine", only_agreeing=True),
@@ -488,18 +498,7 @@ def main(argv=None) -> int:
                          "rows": crow}
     step_check = None
     if step_tasks:
-        fine = {(t["_gripper"], t["_index"]): results[t["point_id"]] for t in step_tasks}
-        srow = []
-        for r in rows:
-            f = fine.get((r["gripper"], r["index"]))
-            if f is None:
-                continue
-            c = {"gripper": r["gripper"], "index": r["index"]}
-            for k in ("outcome", "mode", "wall_time_s", *METRICS):
-                c[f"coarse_{k}"] = r[f"reduced_{k}"]
-                c[f"fine_{k}"] = f.get(k)
-                c[f"full_{k}"] = r[f"full_{k}"]
-            srow.append(c)
+        srow = refinement_rows(rows, step_tasks, results, "reduced", keep_full=True)
         step_check = {"step_ratio": 0.25, "self": agreement(srow, "coarse", "fine"),
                       "fine_vs_full": agreement(srow, "fine", "full"),
                       "coarse_vs_full": agreement(srow, "coarse", "full"), "rows": srow}

@@ -61,6 +61,18 @@ def test_closed_form_robust_agreement_keeps_points_stable_under_refinement():
     assert fa.robust_agreement(rows, None, sc) is None
 
 
+def test_closed_form_refinement_rows_pair_coarse_and_fine():
+    rows = [dict(_row("success", "v_failure", reduced_peak_normal_force_N=1.0, full_peak_normal_force_N=2.0),
+                 index=i, reduced_wall_time_s=0.1, full_wall_time_s=1.0) for i in (0, 1)]
+    tasks = [{"_gripper": "g", "_index": 1, "point_id": "p1"}]
+    results = {"p1": {"outcome": "a_failure", "mode": "no_seal", "peak_normal_force_N": 3.0}}
+    (c,) = fa.refinement_rows(rows, tasks, results, "reduced", keep_full=True)
+    assert (c["index"], c["coarse_outcome"], c["fine_outcome"], c["full_outcome"]) == (1, "success", "a_failure", "v_failure")
+    assert (c["coarse_peak_normal_force_N"], c["fine_peak_normal_force_N"]) == (1.0, 3.0)
+    (c,) = fa.refinement_rows(rows, tasks, results, "full")
+    assert c["coarse_outcome"] == "v_failure" and "full_outcome" not in c
+
+
 def test_closed_form_agreement_confusion_and_metrics():
     rows = [_row("success", "success", reduced_peak_normal_force_N=110.0, full_peak_normal_force_N=100.0,
                  reduced_min_pressure_Pa=-50e3, full_min_pressure_Pa=-40e3),

@@ -53,8 +53,9 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
 
 The chamber is the truncated cone between the holder root plane and the surface plus the
 trigger-cup interior. Its opening: a lip edge whose face (undeformed, or steepened by the
-vacuum) stays more than ``roughness_gap`` above the surface leaves a leak; the leak area is ``pi R_tip (g_+ + g_-)``
-(a linearly varying gap around the mouth, mean gap g/2 over the circumference).
+vacuum) stays more than ``roughness_gap`` above the surface leaves a leak; the leak area is
+``pi R_tip (g_+ + g_-)`` (a linearly varying gap around the mouth, mean gap g/2 over the
+circumference).
 
 All friction is Coulomb with a tangential stick spring (Cundall-Strack spring-slider), which is
 unconditionally consistent with static holding (no creep) and stable with the explicit force
@@ -148,7 +149,6 @@ class CupConstants:
     c_rim: float = 0.0
     w_p: float = 0.0
     b_min: float = 0.0
-    h_ext: float = 0.0
     tip_offset: float = 0.0
     tab_d: tuple = ()
     tab_n: tuple = ()
@@ -222,8 +222,6 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         w_p=w, b_min=-a0,
         tab_d=tab[0] if tab else (), tab_n=tab[1] if tab else (), tab_l=tab[2] if tab else (),
         tab_dp=tab[3] if tab else (), tab_e=tab[4] if tab else (),
-        # largest axial reach of a fully steepened tip beyond the lip plane (a = 0)
-        h_ext=(L - PRB_GAMMA * L) * math.cos(a0) + PRB_GAMMA * L - h_l,
     )
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
     from dataclasses import replace
@@ -442,10 +440,8 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
     # vacuum-loaded lips: free equilibrium angle b_free <= 0 (steepened) and the largest
     # distance its tip moves from the rest position, the chord 2 rho sin(|b_free| / 2)
     dp = st.dp if with_lips else 0.0
+    m_p = 0.0
     if dp > 0.0:
-        # pressure moment about the PRB pivot; with the ANCF table, the one whose tip share at
-        # rest is the table's dp w l(0)
-        m_p = dp * c.w_p * (c.tab_l[0] * c.rho * c.sin_a0 if c.tab_d else 0.5 * c.rho * c.rho)
         if c.tab_dp:
             # the ANCF lip's free axial reach under the vacuum (table), as a PRB steepening
             e = _interp(c.tab_dp, c.tab_e, dp) if dp < c.tab_dp[-1] else c.tab_e[-1]
@@ -454,10 +450,13 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
             if b_free < c.b_min:
                 b_free = c.b_min
         else:
+            # pressure moment about the PRB pivot; with an ANCF table (no reach table), the
+            # one whose tip share at rest is the table's dp w l(0)
+            m_p = dp * c.w_p * (c.tab_l[0] * c.rho * c.sin_a0 if c.tab_d else 0.5 * c.rho * c.rho)
             b_free = free_lip_angle(c, m_p)
         reach_p = 2.0 * c.rho * math.sin(-0.5 * b_free)
     else:
-        m_p = b_free = reach_p = 0.0
+        b_free = reach_p = 0.0
     if t0p >= reach_p and t0m >= reach_p and qy >= 0.0 and rbase - abs(drim) >= tl:
         # fast path: nothing touches
         lip = st.lip

@@ -284,9 +284,8 @@ class ImpactModel:
         n = len(self.cups)
         self._vols, self._gaps, self._leaks, self._zeros = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
         self._rest_volume = self.cc.rest_volume()
-        cc_ = self.cc
-        self._reach = cc_.R_tip + cc_.tip_offset + 1e-3
-        self._reach_vac = self._reach + (cc_.L - cc_.h_l)
+        self._reach = self.cc.R_tip + self.cc.tip_offset + 1e-3
+        self._reach_vac = self._reach + (self.cc.L - self.cc.h_l)
         self._consts = (s.surface.contact.mu, s.surface.contact.roughness_gap, model.contact.stiffness,
                         model.contact.damping)
         self._k_air = model.contact.airframe_stiffness

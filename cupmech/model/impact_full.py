@@ -148,7 +148,6 @@ class FullImpactModel(ImpactModel):
         from cupmech.model.lip import _body_initial_state
 
         self.contact_set_changes = 0
-        cc = self.cc
         mbs.SetPostNewtonUserFunction(self._postnewton)
         for j, (body, mt) in enumerate(self._mounts):
             p, a, _, _ = _body_initial_state(mbs, body)

@@ -1,5 +1,5 @@
 """Quasi-static response of one cup's two lip edges: the reduced (pseudo-rigid) lip against the
-full (ANCF) lip, and the fit of the reduced lip's stiffness to it.
+full (ANCF) lip, and the tabulation of the ANCF lip that the reduced lip uses.
 
 Both lips are pressed by a flat surface tilted by ``tilt`` from the mouth plane, moving slowly
 (``speed``, default 0.02 m/s) along its own normal towards a fixed cup, with a constant chamber
@@ -27,10 +27,40 @@ def _designs(model=None, cup=None, surface=None):
     return cup or load_cup(), model or load_model_params(), surface or load_surface()
 
 
-def _plane_frame(tilt):
-    """Unit normal of the surface (pointing at the cup, which looks along -y) and its tangent."""
-    n = (-math.sin(tilt), math.cos(tilt))
-    return n, (n[1], -n[0])
+def _lip_tips(cup):
+    """Undeformed centre-line tip positions [m] of both lip sides of a cup fixed at the origin
+    (axis along -y, lip roots on y = 0), sides +1 then -1."""
+    import numpy as np
+
+    from cupmech.model.lip import lip_mount, lip_section
+
+    length = lip_section(cup).length
+    tips = []
+    for side in (+1, -1):
+        root, ang = lip_mount(cup, side)
+        tips.append(np.asarray(root) + length * np.array([math.cos(ang), math.sin(ang)]))
+    return tips
+
+
+def _ground_lips(mbs, cup, model, surface, plane, lip_elements):
+    """Both ANCF lip sides (+1, -1) of a cup fixed to the ground as in :func:`_lip_tips`, in
+    active-set contact with ``plane``; returns their handles."""
+    from exudyn.itemInterface import ObjectGround
+
+    from cupmech.model.lip import add_ancf_lip, lip_mount
+
+    og = mbs.AddObject(ObjectGround())
+    hs = []
+    for side in (+1, -1):
+        root, ang = lip_mount(cup, side)
+        hs.append(add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surface,
+                               plane=plane, side=side, n_elements=lip_elements, active_set=True))
+    return hs
+
+
+def _plane_normal(tilt):
+    """Unit normal of the surface tilted by ``tilt`` [rad] (pointing at the cup, which looks along -y)."""
+    return (-math.sin(tilt), math.cos(tilt))
 
 
 def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *,
@@ -39,29 +69,18 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
     of a fixed cup pressed by the tilted surface; returns ``{"depth_mm", "N+", "N-", "gap+",
     "gap-"}`` (lists, N and m)."""
     import numpy as np
-    from exudyn.itemInterface import ObjectGround
 
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount, lip_section
+    from cupmech.model.lip import Plane, lip_section
 
     cup, model, surface = _designs(model, cup, surface)
     sec = lip_section(cup)
-    tilt = math.radians(tilt_deg)
-    n, _ = _plane_frame(tilt)
-    sc, mbs = _exu.new_system()
-    og = mbs.AddObject(ObjectGround())
-    tips = []
-    mounts = []
-    for side in (+1, -1):
-        root, ang = lip_mount(cup, side)
-        mounts.append((side, root, ang))
-        tips.append(np.asarray(root) + sec.length * np.array([math.cos(ang), math.sin(ang)]))
+    n = _plane_normal(math.radians(tilt_deg))
     # plane through the first outer-face touch, 0.1 mm short of it
-    lam = min(float(tp @ np.asarray(n)) for tp in tips) - 0.5 * sec.thickness - 1e-4
+    lam = min(float(tp @ np.asarray(n)) for tp in _lip_tips(cup)) - 0.5 * sec.thickness - 1e-4
     plane = Plane(point=(lam * n[0], lam * n[1]), normal=n, velocity=(speed * n[0], speed * n[1]))
-    hs = [add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surface,
-                       plane=plane, side=side, n_elements=lip_elements, active_set=True)
-          for side, root, ang in mounts]
+    sc, mbs = _exu.new_system()
+    hs = _ground_lips(mbs, cup, model, surface, plane, lip_elements)
 
     def prestep(mbs, t):
         if dp:
@@ -106,10 +125,10 @@ def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5,
 
     cup, model, surface = _designs(model, cup, surface)
     c = consts or cup_constants(cup, model)
-    tilt = math.radians(tilt_deg)
     # surface frame: the cup looks along (-sin tilt, -cos tilt) (the full model's plane tilted
     # by +tilt); mouth centre at height Cy
-    nx, ny = -math.sin(tilt), -math.cos(tilt)
+    nx, ny = _plane_normal(math.radians(tilt_deg))
+    ny = -ny
     uy = nx
     first = c.R_tip * abs(uy) + c.tip_offset      # Cy at which the lower face touches
     st = CupState(c.rest_volume())
@@ -132,8 +151,8 @@ def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5,
             evaluate_cup(c, st, 0.0, Cy, nx, ny, 0.0, Cy + 0.02, 0.0, -speed, 0.0, mu, kt, ct, 0.0, rough, step)
         out["N+"].append(st.fn_edge[0])
         out["N-"].append(st.fn_edge[1])
-        out["gap+"].append(max(st.gap_edge[0] - 0.0, 0.0) if not st.edge_in[0] else 0.0)
-        out["gap-"].append(max(st.gap_edge[1] - 0.0, 0.0) if not st.edge_in[1] else 0.0)
+        out["gap+"].append(max(st.gap_edge[0], 0.0) if not st.edge_in[0] else 0.0)
+        out["gap-"].append(max(st.gap_edge[1], 0.0) if not st.edge_in[1] else 0.0)
     return out
 
 
@@ -182,21 +201,12 @@ def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03
     """Axial reach [m] of a free (unsupported) ANCF lip edge under the vacuum ``dp``: the
     pressure ramps up quasi-statically (over ``ramp`` s per 60 kPa) on a fixed cup with no
     surface in reach; the edge's displacement along the cup axis at each level."""
-    import numpy as np
-    from exudyn.itemInterface import ObjectGround
-
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount
+    from cupmech.model.lip import Plane
 
     cup, model, surface = _designs()
     sc, mbs = _exu.new_system()
-    og = mbs.AddObject(ObjectGround())
-    plane = Plane(point=(0.0, -0.05), normal=(0.0, 1.0))
-    hs = []
-    for side in (+1, -1):
-        root, ang = lip_mount(cup, side)
-        hs.append(add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model,
-                               surface=surface, plane=plane, side=side, n_elements=lip_elements, active_set=True))
+    hs = _ground_lips(mbs, cup, model, surface, Plane(point=(0.0, -0.05), normal=(0.0, 1.0)), lip_elements)
     dp_max = max(dps)
     t_end = ramp * dp_max / 60e3
     state = {"dp": 0.0}

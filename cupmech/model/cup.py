@@ -61,19 +61,23 @@ All friction is Coulomb with a tangential stick spring (Cundall-Strack spring-sl
 unconditionally consistent with static holding (no creep) and stable with the explicit force
 evaluation used by :mod:`cupmech.model.impact`.
 
-Pure-Python scalar maths (no numpy): it runs once per time step.
+Scalar kernels over float64 arrays (:func:`cups_step` for the whole set of cups of an impact
+step, :func:`evaluate_cup` for one), compiled by Numba when available
+(:mod:`cupmech.model._jit`): they run once per time step.
 """
 
 from __future__ import annotations
 
-import bisect
 import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from cupmech.model._jit import njit
+
 __all__ = ["CupConstants", "cup_constants", "ContactPoint", "CupState", "lip_normal_force", "evaluate_cup", "leak_area",
-           "PRB_GAMMA", "PRB_K_THETA", "JAM_FLOOR", "trigger_axial_stiffness", "free_lip_angle"]
+           "PRB_GAMMA", "PRB_K_THETA", "JAM_FLOOR", "trigger_axial_stiffness", "free_lip_angle", "pack_constants",
+           "cups_step", "suction_and_outline", "N_STATE", "N_BODY", "N_PARAM"]
 
 #: floor of the friction factor ``1 + sigma mu dtx/dty`` of a sliding PRB lip tip [1]: a tip
 #: whose path is steeper than the friction angle jams, and the real skirt then buckles rather
@@ -164,14 +168,12 @@ class CupConstants:
         return self.cone_volume(self.h_l) + self.v_dead
 
     def cone_volume(self, h: float) -> float:
-        r0, r1 = self.r0, self.R_tip
-        return math.pi * h / 3.0 * (r0 * r0 + r0 * r1 + r1 * r1)
+        """Volume [m^3] of the truncated cone from the lip root plane over the axial height ``h`` [m]."""
+        return float(_cone_volume(_packed(self)[0], float(h)))
 
     def gap(self, force: float) -> float:
         """Trigger gap delta [m] (>= 0) for the normal force on the trigger cup, Eq. (1) inverted."""
-        r_h, r_s, k, R, r, h_c = self.eq1
-        d = force * (R - r) * h_c / k - (r_h - r_s)
-        return d if d > 0.0 else 0.0
+        return float(_trigger_gap(_packed(self)[0], float(force)))
 
 
 def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
@@ -289,10 +291,19 @@ def lip_table(name: str = "reduced_lip_table.toml"):
     return _lip_table_cached(str(p), p.stat().st_mtime if p.is_file() else 0.0)
 
 
+@njit
 def _interp(xs, ys, x):
     """Piecewise-linear interpolation of the table ``(xs, ys)`` at ``x``, linear extrapolation."""
     n = len(xs)
-    i = bisect.bisect_right(xs, x) - 1
+    # i = (number of xs <= x) - 1, clipped to the table's intervals (bisect_right)
+    lo, hi = 0, n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < xs[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    i = lo - 1
     if i < 0:
         i = 0
     elif i > n - 2:
@@ -301,18 +312,89 @@ def _interp(xs, ys, x):
     return ys[i] + (ys[i + 1] - ys[i]) * (x - x0) / (x1 - x0)
 
 
-def free_lip_angle(c: CupConstants, m_p: float) -> float:
-    """Deflection ``b`` [rad] (<= 0: steepened) of a free lip edge loaded by the pressure moment
-    ``m_p`` [N m] about its PRB pivot: ``K_b b + K_h (sin a - sin a0) cos a + m_p = 0`` with
-    ``a = a0 + b``, bounded by the cup axis (``a >= 0``). The left side increases with ``b`` on
-    ``[-a0, 0]``, so a bracketed Newton iteration converges."""
+# ------------------------------------------------------------------ packed constants and state
+# The per-step kernels below take the constants as one float64 array (indices _C_*) and the
+# lip tables as two 2-D arrays; a cup's mutable state is one float64 row (indices S_*). Module
+# level integer constants are compile-time constants for Numba.
+_C_R_TIP, _C_R0, _C_H_L, _C_ALPHA0, _C_L, _C_RHO, _C_K_B, _C_K_H = 0, 1, 2, 3, 4, 5, 6, 7
+_C_SIN_A0, _C_COS_A0, _C_B_MIN, _C_B_MAX, _C_TIP_OFF, _C_RECESS, _C_T_LIP, _C_V_DEAD = 8, 9, 10, 11, 12, 13, 14, 15
+_C_W_P, _C_C_LIP, _C_K_RIM, _C_C_RIM, _C_K_STOP, _C_C_STOP, _C_STOP_D = 16, 17, 18, 19, 20, 21, 22
+_C_K_TRIG, _C_C_TRIG, _C_EQ_RH, _C_EQ_RS, _C_EQ_K, _C_EQ_R_, _C_EQ_r, _C_EQ_HC = 23, 24, 25, 26, 27, 28, 29, 30
+_C_MOUTH, _C_HAS_TD, _C_HAS_TDP = 31, 32, 33
+_N_C = 34
+
+#: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
+#: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
+#: flags; seal; trigger force and gap; normal force; tilt; tip positions; vacuum; edge forces;
+#: the ANCF lip read-out of the full model (flag, gaps, volume, force); the mouth centre
+S_LIP_A0, S_LIP_ON0, S_LIP_A1, S_LIP_ON1, S_TRIG_A, S_TRIG_ON = 0, 1, 2, 3, 4, 5
+S_RIM_A0, S_RIM_ON0, S_RIM_A1, S_RIM_ON1, S_VOLUME, S_GAP0, S_GAP1 = 6, 7, 8, 9, 10, 11, 12
+S_EDGE0, S_EDGE1, S_SEALED, S_F_TRIG, S_DELTA, S_F_NORMAL, S_TILT = 13, 14, 15, 16, 17, 18, 19
+S_TIPX0, S_TIPX1, S_DP, S_FN_EDGE0, S_FN_EDGE1 = 20, 21, 22, 23, 24
+S_EXT, S_EXT_GAP0, S_EXT_GAP1, S_EXT_VOLUME, S_EXT_FN, S_CX, S_CY = 25, 26, 27, 28, 29, 30, 31
+N_STATE = 32
+
+
+def pack_constants(c: CupConstants):
+    """``(cst, tab_d, tab_p)``: the constants of ``c`` as the kernels' float64 arrays.
+
+    ``tab_d`` is ``(3, n)``: depth [m], force [N], pressure length [m]; ``tab_p`` is ``(2, m)``:
+    vacuum [Pa], free reach [m] (``n``/``m`` = 0 without the tables; at least one column is kept
+    so that the arrays are never empty)."""
+    import numpy as np
+
+    r_h, r_s, k, R, r, h_c = c.eq1
+    v = [0.0] * _N_C
+    v[_C_R_TIP], v[_C_R0], v[_C_H_L], v[_C_ALPHA0], v[_C_L], v[_C_RHO] = c.R_tip, c.r0, c.h_l, c.alpha0, c.L, c.rho
+    v[_C_K_B], v[_C_K_H], v[_C_SIN_A0], v[_C_COS_A0] = c.K_b, c.K_h, c.sin_a0, c.cos_a0
+    v[_C_B_MIN], v[_C_B_MAX], v[_C_TIP_OFF], v[_C_RECESS] = c.b_min, c.b_max, c.tip_offset, c.recess
+    v[_C_T_LIP], v[_C_V_DEAD], v[_C_W_P], v[_C_C_LIP] = c.t_lip, c.v_dead, c.w_p, c.c_lip
+    v[_C_K_RIM], v[_C_C_RIM], v[_C_K_STOP], v[_C_C_STOP], v[_C_STOP_D] = c.k_rim, c.c_rim, c.k_stop, c.c_stop, c.stop_depth
+    v[_C_K_TRIG], v[_C_C_TRIG] = c.k_trigger, c.c_trigger
+    v[_C_EQ_RH], v[_C_EQ_RS], v[_C_EQ_K], v[_C_EQ_R_], v[_C_EQ_r], v[_C_EQ_HC] = r_h, r_s, k, R, r, h_c
+    v[_C_MOUTH] = c.mouth_area
+    v[_C_HAS_TD] = 1.0 if c.tab_d else 0.0
+    v[_C_HAS_TDP] = 1.0 if c.tab_dp else 0.0
+    td = np.array([c.tab_d, c.tab_n, c.tab_l], dtype=np.float64) if c.tab_d else np.zeros((3, 1))
+    tp = np.array([c.tab_dp, c.tab_e], dtype=np.float64) if c.tab_dp else np.zeros((2, 1))
+    return np.array(v, dtype=np.float64), td, tp
+
+
+_PACKED: dict = {}
+
+
+def _packed(c: CupConstants):
+    """:func:`pack_constants` cached per constants object (the Python entry points)."""
+    key = id(c)
+    hit = _PACKED.get(key)
+    if hit is None or hit[0] is not c:
+        if len(_PACKED) > 64:
+            _PACKED.clear()
+        hit = _PACKED[key] = (c, pack_constants(c))
+    return hit[1]
+
+
+@njit
+def _cone_volume(cst, h):
+    r0, r1 = cst[_C_R0], cst[_C_R_TIP]
+    return math.pi * h / 3.0 * (r0 * r0 + r0 * r1 + r1 * r1)
+
+
+@njit
+def _trigger_gap(cst, force):
+    d = force * (cst[_C_EQ_R_] - cst[_C_EQ_r]) * cst[_C_EQ_HC] / cst[_C_EQ_K] - (cst[_C_EQ_RH] - cst[_C_EQ_RS])
+    return d if d > 0.0 else 0.0
+
+
+@njit
+def _free_lip_angle(cst, m_p):
     if m_p <= 0.0:
         return 0.0
-    a0, sa0, Kb, Kh = c.alpha0, c.sin_a0, c.K_b, c.K_h
-    lo, hi = c.b_min, 0.0
+    a0, sa0, Kb, Kh = cst[_C_ALPHA0], cst[_C_SIN_A0], cst[_C_K_B], cst[_C_K_H]
+    lo, hi = cst[_C_B_MIN], 0.0
     if Kb * lo + Kh * (math.sin(a0 + lo) - sa0) * math.cos(a0 + lo) + m_p >= 0.0:
         return lo
-    b = -m_p / (Kb + Kh * c.cos_a0 * c.cos_a0)
+    b = -m_p / (Kb + Kh * cst[_C_COS_A0] * cst[_C_COS_A0])
     if b < lo:
         b = 0.5 * lo
     for _ in range(30):
@@ -333,56 +415,352 @@ def free_lip_angle(c: CupConstants, m_p: float) -> float:
     return b
 
 
+def free_lip_angle(c: CupConstants, m_p: float) -> float:
+    """Deflection ``b`` [rad] (<= 0: steepened) of a free lip edge loaded by the pressure moment
+    ``m_p`` [N m] about its PRB pivot: ``K_b b + K_h (sin a - sin a0) cos a + m_p = 0`` with
+    ``a = a0 + b``, bounded by the cup axis (``a >= 0``). The left side increases with ``b`` on
+    ``[-a0, 0]``, so a bracketed Newton iteration converges."""
+    return float(_free_lip_angle(_packed(c)[0], float(m_p)))
+
+
+@njit
+def _friction(s, ia, x, vx, fn, mu, kt, ct):
+    """Coulomb friction through a tangential stick spring, anchor ``s[ia]``, flag ``s[ia + 1]``:
+    the tangential force [N] on the body at tangential position ``x`` with normal force ``fn``."""
+    if s[ia + 1] == 0.0:
+        s[ia] = x
+        s[ia + 1] = 1.0
+    f = -kt * (x - s[ia]) - ct * vx
+    lim = mu * fn
+    if f > lim or f < -lim:
+        f = lim if f > 0 else -lim
+        # slip: move the anchor so the spring carries exactly the sliding force
+        s[ia] = x + f / kt
+    return f
+
+
 class ContactPoint:
     """A contact point with Coulomb friction through a tangential stick spring (state: anchor)."""
 
-    __slots__ = ("anchor", "active")
+    __slots__ = ("_s",)
 
     def __init__(self):
-        self.anchor = 0.0
-        self.active = False
+        import numpy as np
+
+        self._s = np.zeros(2)
+
+    @property
+    def anchor(self) -> float:
+        return float(self._s[0])
+
+    @property
+    def active(self) -> bool:
+        return bool(self._s[1])
+
+    @active.setter
+    def active(self, on):
+        self._s[1] = 1.0 if on else 0.0
 
     def friction(self, x: float, vx: float, fn: float, mu: float, kt: float, ct: float) -> float:
         """Tangential force [N] on the body at tangential position ``x`` with normal force ``fn``."""
-        if not self.active:
-            self.anchor = x
-            self.active = True
-        f = -kt * (x - self.anchor) - ct * vx
-        lim = mu * fn
-        if f > lim or f < -lim:
-            f = lim if f > 0 else -lim
-            # slip: move the anchor so the spring carries exactly the sliding force
-            self.anchor = x + f / kt
-        return f
+        return float(_friction(self._s, 0, float(x), float(vx), float(fn), float(mu), float(kt), float(ct)))
 
     def release(self):
-        self.active = False
+        self._s[1] = 0.0
 
 
 class CupState:
-    """Mutable per-cup state of the reduced model (friction anchors, seal bookkeeping)."""
+    """Mutable per-cup state of the reduced model: a view of one float64 row (indices ``S_*``).
 
-    __slots__ = ("lip", "trig", "rim", "volume", "gap_edge", "sealed", "edge_in", "f_trigger",
-                 "delta", "f_normal", "tilt", "tip_x", "_lip", "dp", "fn_edge")
+    ``CupState(volume0)`` owns its row; the impact model passes ``row=`` (a row of its
+    ``(n_cups, N_STATE)`` array) so that its kernel and the Python side share the state. The
+    attributes read as Python floats, bools and lists (copies: assign whole values)."""
 
-    def __init__(self, volume0: float):
-        self.lip = (ContactPoint(), ContactPoint())
-        self.trig = ContactPoint()
-        self.rim = (ContactPoint(), ContactPoint())
-        self.volume = volume0
-        self.gap_edge = [1.0, 1.0]
-        self.edge_in = [False, False]
-        self.sealed = False
-        self.f_trigger = 0.0
-        self.delta = 0.0
-        self.f_normal = 0.0
-        self.tilt = 0.0
-        self.tip_x = [0.0, 0.0]
-        self._lip = None
-        #: chamber vacuum p_a - p_c >= 0 [Pa] loading the lips (set by the impact model each step)
-        self.dp = 0.0
-        #: normal force of each lip edge (+, -) at the last evaluation [N]
-        self.fn_edge = [0.0, 0.0]
+    __slots__ = ("s",)
+
+    def __init__(self, volume0: float, row=None):
+        import numpy as np
+
+        self.s = np.zeros(N_STATE) if row is None else row
+        self.s[:] = 0.0
+        self.s[S_VOLUME] = volume0
+        self.s[S_GAP0] = self.s[S_GAP1] = 1.0
+
+    def _get(i):
+        return property(lambda self: float(self.s[i]))
+
+    def _getset(i):
+        def setter(self, v):
+            self.s[i] = v
+        return property(lambda self: float(self.s[i]), setter)
+
+    def _flag(i):
+        return property(lambda self: bool(self.s[i]))
+
+    def _pair(i, kind=float):
+        return property(lambda self: [kind(self.s[i]), kind(self.s[i + 1])])
+
+    volume = _get(S_VOLUME)
+    f_trigger = _get(S_F_TRIG)
+    delta = _get(S_DELTA)
+    f_normal = _get(S_F_NORMAL)
+    tilt = _get(S_TILT)
+    sealed = _flag(S_SEALED)
+    #: chamber vacuum p_a - p_c >= 0 [Pa] loading the lips (set by the impact model each step)
+    dp = _getset(S_DP)
+    #: heights [m] of the two lip edges' faces above the surface (+, -) (0 on the surface)
+    gap_edge = _pair(S_GAP0)
+    #: edge on the surface (within the roughness gap) (+, -)
+    edge_in = _pair(S_EDGE0, bool)
+    #: normal force of each lip edge (+, -) at the last evaluation [N]
+    fn_edge = _pair(S_FN_EDGE0)
+    #: tip positions [m] (+, -)
+    tip_x = _pair(S_TIPX0)
+    del _get, _getset, _flag, _pair
+
+    def set_lip_readout(self, gap_pos, gap_neg, volume, force):
+        """Lips modelled elsewhere (the full model's ANCF lips): their edge gaps [m], chamber
+        volume [m^3] and normal force [N] for the next evaluation (``None``: no lips built)."""
+        s = self.s
+        if gap_pos is None:
+            s[S_EXT] = 0.0
+            return
+        s[S_EXT], s[S_EXT_GAP0], s[S_EXT_GAP1], s[S_EXT_VOLUME], s[S_EXT_FN] = 1.0, gap_pos, gap_neg, volume, force
+
+
+@njit
+def _release_contacts(s):
+    s[S_LIP_ON0] = s[S_LIP_ON1] = s[S_TRIG_ON] = s[S_RIM_ON0] = s[S_RIM_ON1] = 0.0
+
+
+@njit
+def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, kt, ct, cn, rough, dt, with_lips):
+    """The kernel of :func:`evaluate_cup` on the packed constants and the state row ``s``."""
+    ux, uy = -ny, nx
+    R_tip, r0, h_l = cst[_C_R_TIP], cst[_C_R0], cst[_C_H_L]
+    has_td = cst[_C_HAS_TD] != 0.0
+    # rest heights of the two lip tips, the rims and the trigger tip
+    dtip = R_tip * uy
+    # heights of the lips' outer faces at the edge (half a wall below the centre line)
+    off = cst[_C_TIP_OFF]
+    t0p = Cy + dtip - off
+    t0m = Cy - dtip - off
+    drim = r0 * uy
+    rbase = Cy - h_l * ny
+    recess = cst[_C_RECESS]
+    qy = Cy - recess * ny
+    s[S_GAP0] = t0p
+    s[S_GAP1] = t0m
+    # chamber: truncated cone from the root plane to the surface along the axis
+    cny = -ny if ny < -1e-6 else 1e-6
+    hc = rbase / cny
+    if hc > h_l:
+        hc = h_l
+    elif hc < 0.0:
+        hc = 0.0
+    s[S_VOLUME] = _cone_volume(cst, hc) + cst[_C_V_DEAD]
+    s[S_TILT] = math.atan2(nx, -ny)
+    tl = cst[_C_T_LIP]
+    rho = cst[_C_RHO]
+    a0 = cst[_C_ALPHA0]
+    sa0, ca0 = cst[_C_SIN_A0], cst[_C_COS_A0]
+    b_min = cst[_C_B_MIN]
+    w_p = cst[_C_W_P]
+    # vacuum-loaded lips: free equilibrium angle b_free <= 0 (steepened) and the largest
+    # distance its tip moves from the rest position, the chord 2 rho sin(|b_free| / 2)
+    dp = s[S_DP] if with_lips else 0.0
+    m_p = 0.0
+    if dp > 0.0:
+        if cst[_C_HAS_TDP] != 0.0:
+            # the ANCF lip's free axial reach under the vacuum (table), as a PRB steepening
+            np_ = tab_p.shape[1]
+            e = _interp(tab_p[0], tab_p[1], dp) if dp < tab_p[0, np_ - 1] else tab_p[1, np_ - 1]
+            ca = ca0 + e / rho
+            b_free = (math.acos(ca) if ca < 1.0 else 0.0) - a0
+            if b_free < b_min:
+                b_free = b_min
+        else:
+            # pressure moment about the PRB pivot; with an ANCF table (no reach table), the
+            # one whose tip share at rest is the table's dp w l(0)
+            m_p = dp * w_p * (tab_d[2, 0] * rho * sa0 if has_td else 0.5 * rho * rho)
+            b_free = _free_lip_angle(cst, m_p)
+        reach_p = 2.0 * rho * math.sin(-0.5 * b_free)
+    else:
+        b_free = reach_p = 0.0
+    if t0p >= reach_p and t0m >= reach_p and qy >= 0.0 and rbase - abs(drim) >= tl:
+        # fast path: nothing touches
+        _release_contacts(s)
+        e0 = t0p <= rough
+        e1 = t0m <= rough
+        s[S_EDGE0] = 1.0 if e0 else 0.0
+        s[S_EDGE1] = 1.0 if e1 else 0.0
+        s[S_SEALED] = 1.0 if (e0 and e1) else 0.0
+        s[S_F_TRIG] = s[S_DELTA] = s[S_F_NORMAL] = 0.0
+        s[S_FN_EDGE0] = s[S_FN_EDGE1] = 0.0
+        return 0.0, 0.0, 0.0, 0.0
+    Fx = Fy = M = Fn = 0.0
+    s[S_FN_EDGE0] = s[S_FN_EDGE1] = 0.0
+    L = cst[_C_L]
+    Lp = L - rho
+    b_max = cst[_C_B_MAX]
+    k_rim, c_rim = cst[_C_K_RIM], cst[_C_C_RIM]
+    for k in range(2):
+        sg = 1.0 if k == 0 else -1.0
+        usx, usy = sg * ux, sg * uy
+        ry = rbase + sg * drim
+        t0y = t0p if k == 0 else t0m
+        ia = S_LIP_A0 + 2 * k
+        if not with_lips:
+            pass
+        elif t0y >= reach_p:
+            s[ia + 1] = 0.0
+            s[S_EDGE0 + k] = 1.0 if t0y <= rough else 0.0
+        else:
+            rx = Cx + r0 * usx - h_l * nx
+            ex = sa0 * usx + ca0 * nx
+            ey = sa0 * usy + ca0 * ny
+            # PRB pivot
+            px = rx + Lp * ex
+            py = ry + Lp * ey - off             # heights of the outer face from here on
+            fy = ca0 * usy - sa0 * ny
+            ty_free = 0.0
+            if b_free < 0.0:
+                # free, vacuum-loaded edge: steepened to b_free; out of reach -> a leak gap
+                ty_free = py + rho * (ey * math.cos(b_free) + fy * math.sin(b_free))
+                if ty_free >= 0.0:
+                    s[ia + 1] = 0.0
+                    s[S_GAP0 + k] = ty_free
+                    s[S_EDGE0 + k] = 1.0 if ty_free <= rough else 0.0
+                    continue
+            s[S_EDGE0 + k] = 1.0
+            if t0y > 0.0:
+                s[S_GAP0 + k] = 0.0          # a steepened edge on the surface seals
+            # deflection b >= b_free (b > 0 flattens, b < 0 steepens) that puts the tip on the
+            # surface: py + rho (ey cos b + fy sin b) = 0, f = de/dalpha; the root nearest b_free
+            chi = math.atan2(fy, ey)
+            cc = -py / rho
+            if cc > 1.0:
+                cc = 1.0
+            elif cc < -1.0:
+                cc = -1.0
+            ac = math.acos(cc)
+            lo = b_free - 1e-12
+            b1 = (chi - ac + math.pi) % (2.0 * math.pi) - math.pi
+            b2 = (chi + ac + math.pi) % (2.0 * math.pi) - math.pi
+            if b1 < lo:
+                b = b2 if b2 >= lo else b_free
+            elif b2 < lo:
+                b = b1
+            else:
+                b = b1 if b1 < b2 else b2
+            if b < b_free:
+                b = b_free
+            if b > b_max:
+                b = b_max
+            cb, sb = math.cos(b), math.sin(b)
+            fx = ca0 * usx - sa0 * nx
+            tx = px + rho * (ex * cb + fx * sb)
+            ty = py + rho * (ey * cb + fy * sb)
+            # tip path d(tip)/db; flattening lifts the tip (dty > 0) and moves it outwards
+            dty = rho * (fy * cb - ey * sb)
+            dtx = rho * (fx * cb - ex * sb)
+            den = dty if dty > 0.0 else -dty
+            if den < 0.2 * rho:
+                den = 0.2 * rho
+            t0x = Cx + sg * R_tip * ux
+            vty = bvy + bom * (t0x - bx)
+            if has_td:
+                # force magnitude from the ANCF lip's static characteristic at the rest face's
+                # penetration; a steepened (vacuum-pulled) edge short of the surface carries
+                # the pressure share in proportion to how far it reaches past it
+                pen_d = -t0y
+                if pen_d >= 0.0:
+                    n0 = _interp(tab_d[0], tab_d[1], pen_d) + dp * w_p * _interp(tab_d[0], tab_d[2], pen_d)
+                else:
+                    ext = t0y - ty_free if b_free < 0.0 else 0.0
+                    n0 = dp * w_p * tab_d[2, 0] * (1.0 - t0y / ext) if ext > 0.0 else 0.0
+                n0 -= cst[_C_C_LIP] * vty
+                # (the ANCF table already holds the friction of a spreading lip: no coupling;
+                # the ANCF lip has no flattening stop: it bends past the holder face with the
+                # table's force until the holder rim meets it)
+                kc = 0.0
+                pen = 0.0
+            else:
+                # virtual work of the massless PRB lip: N dty + F_t dtx = U'(b), so the tip
+                # friction enters the normal force through kc = dtx/dty (none on the stop
+                # b_max, where the holder face carries the lip); spring moment plus the
+                # pressure's (which steepens the lip: the tip carries it)
+                sa = sa0 * cb + ca0 * sb
+                ca = ca0 * cb - sa0 * sb
+                dU = cst[_C_K_B] * b + cst[_C_K_H] * (sa - sa0) * ca + m_p
+                n0 = dU / den - cst[_C_C_LIP] * vty
+                kc = dtx / den if (b < b_max and dty > 0.0) else 0.0
+                # lip flattened beyond reach (only on the stop b_max: below it the tip lies on
+                # the surface, ty = 0 up to round-off): the holder squeezes the flat lip onto
+                # the surface, the same silicone pad contact as the holder rim
+                pen = k_rim * (-ty) - c_rim * vty if (b >= b_max and ty < 0.0) else 0.0
+                if pen < 0.0:
+                    pen = 0.0
+            if s[ia + 1] != 0.0:
+                vtx = (tx - s[S_TIPX0 + k]) / dt
+            else:
+                vtx = bvx - bom * (0.0 - by)
+            s[S_TIPX0 + k] = tx
+            fn, ft = _lip_tip_contact(s, ia, tx, vtx, n0, kc, pen, mu, kt, ct)
+            s[S_FN_EDGE0 + k] = fn
+            Fx += ft
+            Fy += fn
+            Fn += fn
+            M += (tx - bx) * fn + by * ft
+        # holder rim at the root, on the flattened lip
+        ir = S_RIM_A0 + 2 * k
+        if ry < tl:
+            rx = Cx + r0 * usx - h_l * nx
+            rrx, rry = rx - bx, ry - by
+            vx = bvx - bom * rry
+            vy = bvy + bom * rrx
+            fn = k_rim * (tl - ry) - c_rim * vy
+            if fn < 0.0:
+                fn = 0.0
+            ft = _friction(s, ir, rx, vx, fn, mu, kt, ct)
+            Fx += ft
+            Fy += fn
+            Fn += fn
+            M += rrx * fn - rry * ft
+            # end stop of the rigid holder face (model.contact.holder_stop_depth below the
+            # surface), normal only
+            sd = cst[_C_STOP_D]
+            if ry < -sd:
+                fs = cst[_C_K_STOP] * (-sd - ry) - cst[_C_C_STOP] * vy
+                if fs > 0.0:
+                    Fy += fs
+                    Fn += fs
+                    M += rrx * fs
+        else:
+            s[ir + 1] = 0.0
+    # trigger cup tip
+    if qy < 0.0:
+        qx = Cx - recess * nx
+        rqx, rqy = qx - bx, qy - by
+        vx = bvx - bom * rqy
+        vy = bvy + bom * rqx
+        fn = -cst[_C_K_TRIG] * qy - cst[_C_C_TRIG] * vy
+        if fn < 0.0:
+            fn = 0.0
+        ft = _friction(s, S_TRIG_A, qx, vx, fn, mu, kt, ct)
+        Fx += ft
+        Fy += fn
+        Fn += fn
+        M += rqx * fn - rqy * ft
+        s[S_F_TRIG] = fn
+        s[S_DELTA] = _trigger_gap(cst, fn)
+    else:
+        s[S_TRIG_ON] = 0.0
+        s[S_F_TRIG] = 0.0
+        s[S_DELTA] = 0.0
+    s[S_SEALED] = 1.0 if (s[S_EDGE0] != 0.0 and s[S_EDGE1] != 0.0) else 0.0
+    s[S_F_NORMAL] = Fn
+    return Fx, Fy, M, Fn
 
 
 def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom,
@@ -412,249 +790,35 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
         Resultant force [N] and moment about the body COM [N m] on the body, and the total
         normal contact force [N]. Also updates ``st`` (seal flags, gaps, trigger force, volume).
     """
-    ux, uy = -ny, nx
-    R_tip, r0, h_l = c.R_tip, c.r0, c.h_l
-    # rest heights of the two lip tips, the rims and the trigger tip
-    dtip = R_tip * uy
-    # heights of the lips' outer faces at the edge (half a wall below the centre line)
-    off = c.tip_offset
-    t0p = Cy + dtip - off
-    t0m = Cy - dtip - off
-    drim = r0 * uy
-    rbase = Cy - h_l * ny
-    qy = Cy - c.recess * ny
-    gap_edge = st.gap_edge
-    edge_in = st.edge_in
-    gap_edge[0] = t0p
-    gap_edge[1] = t0m
-    # chamber: truncated cone from the root plane to the surface along the axis
-    cny = -ny if ny < -1e-6 else 1e-6
-    hc = rbase / cny
-    if hc > h_l:
-        hc = h_l
-    elif hc < 0.0:
-        hc = 0.0
-    st.volume = c.cone_volume(hc) + c.v_dead
-    st.tilt = math.atan2(nx, -ny)
-    tl = c.t_lip
-    # vacuum-loaded lips: free equilibrium angle b_free <= 0 (steepened) and the largest
-    # distance its tip moves from the rest position, the chord 2 rho sin(|b_free| / 2)
-    dp = st.dp if with_lips else 0.0
-    m_p = 0.0
-    if dp > 0.0:
-        if c.tab_dp:
-            # the ANCF lip's free axial reach under the vacuum (table), as a PRB steepening
-            e = _interp(c.tab_dp, c.tab_e, dp) if dp < c.tab_dp[-1] else c.tab_e[-1]
-            ca = c.cos_a0 + e / c.rho
-            b_free = (math.acos(ca) if ca < 1.0 else 0.0) - c.alpha0
-            if b_free < c.b_min:
-                b_free = c.b_min
-        else:
-            # pressure moment about the PRB pivot; with an ANCF table (no reach table), the
-            # one whose tip share at rest is the table's dp w l(0)
-            m_p = dp * c.w_p * (c.tab_l[0] * c.rho * c.sin_a0 if c.tab_d else 0.5 * c.rho * c.rho)
-            b_free = free_lip_angle(c, m_p)
-        reach_p = 2.0 * c.rho * math.sin(-0.5 * b_free)
-    else:
-        b_free = reach_p = 0.0
-    if t0p >= reach_p and t0m >= reach_p and qy >= 0.0 and rbase - abs(drim) >= tl:
-        # fast path: nothing touches
-        lip = st.lip
-        if lip[0].active or lip[1].active or st.trig.active or st.rim[0].active or st.rim[1].active:
-            for p in lip + st.rim + (st.trig,):
-                p.active = False
-        edge_in[0] = t0p <= rough
-        edge_in[1] = t0m <= rough
-        st.sealed = edge_in[0] and edge_in[1]
-        st.f_trigger = 0.0
-        st.delta = 0.0
-        st.f_normal = 0.0
-        st.fn_edge[0] = st.fn_edge[1] = 0.0
-        return 0.0, 0.0, 0.0, 0.0
-    Fx = Fy = M = Fn = 0.0
-    fne = st.fn_edge
-    fne[0] = fne[1] = 0.0
-    a0, rho, L = c.alpha0, c.rho, c.L
-    sa0, ca0 = c.sin_a0, c.cos_a0
-    Lp = L - rho
-    for k in (0, 1):
-        s = 1.0 if k == 0 else -1.0
-        usx, usy = s * ux, s * uy
-        ry = rbase + s * drim
-        t0y = t0p if k == 0 else t0m
-        cp = st.lip[k]
-        if not with_lips:
-            pass
-        elif t0y >= reach_p:
-            cp.active = False
-            edge_in[k] = t0y <= rough
-        else:
-            rx = Cx + r0 * usx - h_l * nx
-            ex = sa0 * usx + ca0 * nx
-            ey = sa0 * usy + ca0 * ny
-            # PRB pivot
-            px = rx + Lp * ex
-            py = ry + Lp * ey - off             # heights of the outer face from here on
-            fy = ca0 * usy - sa0 * ny
-            if b_free < 0.0:
-                # free, vacuum-loaded edge: steepened to b_free; out of reach -> a leak gap
-                ty_free = py + rho * (ey * math.cos(b_free) + fy * math.sin(b_free))
-                if ty_free >= 0.0:
-                    cp.active = False
-                    gap_edge[k] = ty_free
-                    edge_in[k] = ty_free <= rough
-                    continue
-            edge_in[k] = True
-            if t0y > 0.0:
-                gap_edge[k] = 0.0          # a steepened edge on the surface seals
-            # deflection b >= b_free (b > 0 flattens, b < 0 steepens) that puts the tip on the
-            # surface: py + rho (ey cos b + fy sin b) = 0, f = de/dalpha; the root nearest b_free
-            chi = math.atan2(fy, ey)
-            cc = -py / rho
-            if cc > 1.0:
-                cc = 1.0
-            elif cc < -1.0:
-                cc = -1.0
-            ac = math.acos(cc)
-            lo = b_free - 1e-12
-            b1 = (chi - ac + math.pi) % (2.0 * math.pi) - math.pi
-            b2 = (chi + ac + math.pi) % (2.0 * math.pi) - math.pi
-            if b1 < lo:
-                b = b2 if b2 >= lo else b_free
-            elif b2 < lo:
-                b = b1
-            else:
-                b = b1 if b1 < b2 else b2
-            if b < b_free:
-                b = b_free
-            bmax = c.b_max
-            if b > bmax:
-                b = bmax
-            cb, sb = math.cos(b), math.sin(b)
-            fx = ca0 * usx - sa0 * nx
-            tx = px + rho * (ex * cb + fx * sb)
-            ty = py + rho * (ey * cb + fy * sb)
-            # tip path d(tip)/db; flattening lifts the tip (dty > 0) and moves it outwards
-            dty = rho * (fy * cb - ey * sb)
-            dtx = rho * (fx * cb - ex * sb)
-            den = dty if dty > 0.0 else -dty
-            if den < 0.2 * rho:
-                den = 0.2 * rho
-            sa = sa0 * cb + ca0 * sb
-            ca = ca0 * cb - sa0 * sb
-            # spring moment plus the pressure's (which steepens the lip: the tip carries it)
-            dU = c.K_b * b + c.K_h * (sa - sa0) * ca + m_p
-            t0x = Cx + s * R_tip * ux
-            vty = bvy + bom * (t0x - bx)
-            # virtual work of the massless PRB lip: N dty + F_t dtx = U'(b), so the tip
-            # friction enters the normal force through kc = dtx/dty (none on the stop b_max,
-            # where the holder face carries the lip)
-            if c.tab_d:
-                # force magnitude from the ANCF lip's static characteristic at the rest face's
-                # penetration; a steepened (vacuum-pulled) edge short of the surface carries
-                # the pressure share in proportion to how far it reaches past it
-                pen_d = -t0y
-                if pen_d >= 0.0:
-                    n0 = _interp(c.tab_d, c.tab_n, pen_d) + dp * c.w_p * _interp(c.tab_d, c.tab_l, pen_d)
-                else:
-                    ext = t0y - ty_free if b_free < 0.0 else 0.0
-                    n0 = dp * c.w_p * c.tab_l[0] * (1.0 - t0y / ext) if ext > 0.0 else 0.0
-                n0 -= c.c_lip * vty
-            else:
-                n0 = dU / den - c.c_lip * vty
-            # (the ANCF table already holds the friction of a spreading lip: no coupling)
-            kc = dtx / den if (b < bmax and dty > 0.0 and not c.tab_d) else 0.0
-            # lip flattened beyond reach: the holder squeezes the flat lip onto the surface,
-            # the same silicone pad contact as the holder rim (stiffness and damping)
-            # (only on the stop b_max: below it the tip lies on the surface, ty = 0 up to
-            # round-off)
-            # (the ANCF lip has no such stop: it bends past the holder face with the table's
-            # force until the holder rim meets it)
-            pen = c.k_rim * (-ty) - c.c_rim * vty if (b >= bmax and ty < 0.0 and not c.tab_d) else 0.0
-            if pen < 0.0:
-                pen = 0.0
-            if cp.active:
-                vtx = (tx - st.tip_x[k]) / dt
-            else:
-                vtx = bvx - bom * (0.0 - by)
-            st.tip_x[k] = tx
-            fn, ft = _lip_tip_contact(cp, tx, vtx, n0, kc, pen, mu, kt, ct)
-            fne[k] = fn
-            Fx += ft
-            Fy += fn
-            Fn += fn
-            M += (tx - bx) * fn + by * ft
-        # holder rim at the root, on the flattened lip
-        rp = st.rim[k]
-        if ry < tl:
-            rx = Cx + r0 * usx - h_l * nx
-            rrx, rry = rx - bx, ry - by
-            vx = bvx - bom * rry
-            vy = bvy + bom * rrx
-            fn = c.k_rim * (tl - ry) - c.c_rim * vy
-            if fn < 0.0:
-                fn = 0.0
-            ft = rp.friction(rx, vx, fn, mu, kt, ct)
-            Fx += ft
-            Fy += fn
-            Fn += fn
-            M += rrx * fn - rry * ft
-            # end stop of the rigid holder face (model.contact.holder_stop_depth below the
-            # surface), normal only
-            if ry < -c.stop_depth:
-                fs = c.k_stop * (-c.stop_depth - ry) - c.c_stop * vy
-                if fs > 0.0:
-                    Fy += fs
-                    Fn += fs
-                    M += rrx * fs
-        else:
-            rp.active = False
-    # trigger cup tip
-    tp = st.trig
-    if qy < 0.0:
-        qx = Cx - c.recess * nx
-        rqx, rqy = qx - bx, qy - by
-        vx = bvx - bom * rqy
-        vy = bvy + bom * rqx
-        fn = -c.k_trigger * qy - c.c_trigger * vy
-        if fn < 0.0:
-            fn = 0.0
-        ft = tp.friction(qx, vx, fn, mu, kt, ct)
-        Fx += ft
-        Fy += fn
-        Fn += fn
-        M += rqx * fn - rqy * ft
-        st.f_trigger = fn
-        st.delta = c.gap(fn)
-    else:
-        tp.active = False
-        st.f_trigger = 0.0
-        st.delta = 0.0
-    st.sealed = edge_in[0] and edge_in[1]
-    st.f_normal = Fn
-    return Fx, Fy, M, Fn
+    cst, td, tp = _packed(c)
+    out = _evaluate(cst, td, tp, st.s, float(Cx), float(Cy), float(nx), float(ny), float(bx), float(by),
+                    float(bvx), float(bvy), float(bom), float(mu), float(kt), float(ct), float(cn),
+                    float(rough), float(dt), bool(with_lips))
+    return float(out[0]), float(out[1]), float(out[2]), float(out[3])
 
 
-def _lip_tip_contact(cp, x, vx, n0, kc, pen, mu, kt, ct):
+@njit
+def _lip_tip_contact(s, ia, x, vx, n0, kc, pen, mu, kt, ct):
     """Normal and friction force ``(N, F_t)`` [N] at a PRB lip tip, consistent with the lip.
 
     The massless PRB lip is in equilibrium when the tip force does the virtual work of the
     spring, ``N dty/db + F_t dtx/db = U'(b)``: ``N = n0 - kc F_t`` with the frictionless
     value ``n0`` [N] (spring and damping) and ``kc = dtx/dty`` [1], plus the stiff penalty
     ``pen`` [N] of a lip flattened beyond reach. Friction is Coulomb with the contact's stick
-    spring (``ContactPoint``): the trial stick force ``-kt (x - anchor) - ct vx`` sticks if it
-    is inside the cone ``mu N``; otherwise the tip slides with ``F_t = sigma mu N`` and
-    ``N = n0 / (1 + sigma mu kc) + pen`` (friction opposing the outward spreading of a lip
-    being flattened stiffens it, friction opposing its return softens it; the denominator is
-    floored at :data:`JAM_FLOOR`, a lip whose tip path is steeper than the friction angle jams).
+    spring (anchor ``s[ia]``, flag ``s[ia + 1]``): the trial stick force
+    ``-kt (x - anchor) - ct vx`` sticks if it is inside the cone ``mu N``; otherwise the tip
+    slides with ``F_t = sigma mu N`` and ``N = n0 / (1 + sigma mu kc) + pen`` (friction
+    opposing the outward spreading of a lip being flattened stiffens it, friction opposing its
+    return softens it; the denominator is floored at :data:`JAM_FLOOR`, a lip whose tip path is
+    steeper than the friction angle jams).
     """
     if n0 + pen <= 0.0:
-        cp.active = False
+        s[ia + 1] = 0.0
         return 0.0, 0.0
-    if not cp.active:
-        cp.anchor = x
-        cp.active = True
-    f = -kt * (x - cp.anchor) - ct * vx
+    if s[ia + 1] == 0.0:
+        s[ia] = x
+        s[ia + 1] = 1.0
+    f = -kt * (x - s[ia]) - ct * vx
     n = n0 - kc * f
     if n < 0.0:
         n = 0.0
@@ -671,16 +835,171 @@ def _lip_tip_contact(cp, x, vx, n0, kc, pen, mu, kt, ct):
         n = 0.0
     n += pen
     f = sg * mu * n
-    cp.anchor = x + f / kt
+    s[ia] = x + f / kt
     return n, f
+
+
+@njit
+def _leak_area(cst, s, rough):
+    g = 0.0
+    for k in range(2):
+        ge = s[S_GAP0 + k] - rough
+        if ge > 0.0:
+            g += ge
+    a = math.pi * cst[_C_R_TIP] * g
+    return a if a < cst[_C_MOUTH] else cst[_C_MOUTH]
 
 
 def leak_area(c: CupConstants, st: CupState, rough: float) -> float:
     """Leak area [m^2] of the mouth from the two edge gaps: ``pi R_tip (g_+ + g_-)``, capped."""
-    g = 0.0
-    for k in (0, 1):
-        ge = st.gap_edge[k] - rough
-        if ge > 0.0:
-            g += ge
-    a = math.pi * c.R_tip * g
-    return a if a < c.mouth_area else c.mouth_area
+    return float(_leak_area(_packed(c)[0], st.s, float(rough)))
+
+
+# ------------------------------------------------------------------ the impact pre-step kernels
+#: columns of a body row of :func:`cups_step` (float64): ODE2 index and reference coordinates,
+#: then the state of the step (position, angle, velocities), the loads it accumulates and
+#: (cos, sin) of the angle
+B_I0, B_RX, B_RY, B_RTH, B_X, B_Y, B_TH, B_VX, B_VY, B_OM, B_FX, B_FY, B_M, B_C, B_S = range(15)
+N_BODY = 15
+#: columns of a cup mount row: carrying body, mouth centre and cup direction in the body frame
+G_BODY, G_CX, G_CY, G_NX, G_NY = range(5)
+#: entries of the parameter vector of :func:`cups_step`
+P_MU, P_ROUGH, P_KT, P_CN, P_H, P_REACH, P_REACH_VAC, P_REST_V, P_WITH_LIPS, P_K_AIR, P_C_AIR, P_OUT_REACH = range(12)
+N_PARAM = 12
+
+
+@njit
+def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks):
+    """The cup contacts of one impact step (the reduced model's pre-step, kernel).
+
+    Updates the body rows ``B`` from the ODE2 coordinates ``q`` and velocities ``v`` (reference
+    coordinates added), evaluates every cup of ``G``/``S`` whose mouth centre is within reach
+    (``prm[P_REACH]``, under a vacuum ``prm[P_REACH_VAC]``) with :func:`evaluate_cup`'s kernel,
+    accumulates the contact loads on the bodies (``B_FX``, ``B_FY``, ``B_M``, reset here) and
+    fills the pneumatic inputs ``vols``, ``gaps``, ``leaks``. With ``prm[P_WITH_LIPS] = 0``
+    (full model) the lips are read from each row's ANCF read-out (``S_EXT*``).
+
+    Returns ``(status, fn_tot, any_edge)``: status 1 when a body state is not finite (nothing
+    else is evaluated), else 0; the total normal contact force [N]; whether a lip edge is on
+    the surface.
+    """
+    for i in range(B.shape[0]):
+        b = B[i]
+        i0 = int(b[B_I0])
+        x = b[B_RX] + q[i0]
+        y = b[B_RY] + q[i0 + 1]
+        th = b[B_RTH] + q[i0 + 2]
+        vx, vy, om = v[i0], v[i0 + 1], v[i0 + 2]
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th) and math.isfinite(vx + vy + om)):
+            return 1, 0.0, False
+        b[B_X], b[B_Y], b[B_TH], b[B_VX], b[B_VY], b[B_OM] = x, y, th, vx, vy, om
+        b[B_FX] = b[B_FY] = b[B_M] = 0.0
+        b[B_C] = math.cos(th)
+        b[B_S] = math.sin(th)
+    mu, rough, kt, cn, h = prm[P_MU], prm[P_ROUGH], prm[P_KT], prm[P_CN], prm[P_H]
+    ct = cn
+    with_lips = prm[P_WITH_LIPS] != 0.0
+    reach, reach_vac, rest_v = prm[P_REACH], prm[P_REACH_VAC], prm[P_REST_V]
+    mouth = cst[_C_MOUTH]
+    fn_tot = 0.0
+    any_edge = False
+    for j in range(G.shape[0]):
+        g = G[j]
+        s = S[j]
+        b = B[int(g[G_BODY])]
+        c, sn = b[B_C], b[B_S]
+        Cx = b[B_X] + c * g[G_CX] - sn * g[G_CY]
+        Cy = b[B_Y] + sn * g[G_CX] + c * g[G_CY]
+        s[S_CX], s[S_CY] = Cx, Cy
+        # a cup whose mouth centre is farther than this cannot touch: the mouth radius and the
+        # lip's outer face plus 1 mm, and under a vacuum the largest extension of a lip pulled
+        # straight along the axis (L - h_l, as the vacuum can pull the ANCF lip)
+        if Cy > (reach if s[S_DP] == 0.0 else reach_vac):
+            if (s[S_F_NORMAL] != 0.0 or s[S_EDGE0] != 0.0 or s[S_EDGE1] != 0.0 or s[S_LIP_ON0] != 0.0
+                    or s[S_LIP_ON1] != 0.0):
+                _release_contacts(s)
+                s[S_EDGE0] = s[S_EDGE1] = s[S_SEALED] = 0.0
+                s[S_F_TRIG] = s[S_DELTA] = s[S_F_NORMAL] = 0.0
+            s[S_GAP0] = s[S_GAP1] = Cy
+            s[S_VOLUME] = rest_v
+            vols[j] = rest_v
+            gaps[j] = 0.0
+            leaks[j] = mouth
+            continue
+        nx = c * g[G_NX] - sn * g[G_NY]
+        ny = sn * g[G_NX] + c * g[G_NY]
+        fx, fy, mz, fn = _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, b[B_X], b[B_Y], b[B_VX], b[B_VY],
+                                   b[B_OM], mu, kt, ct, cn, rough, h, with_lips)
+        if not with_lips:
+            if s[S_EXT] == 0.0:
+                # lips not built or far: rigid lips in the air, nothing touches them
+                s[S_EDGE0] = s[S_EDGE1] = s[S_SEALED] = 0.0
+            else:
+                gp, gm = s[S_EXT_GAP0], s[S_EXT_GAP1]
+                s[S_GAP0], s[S_GAP1] = gp, gm
+                s[S_EDGE0] = 1.0 if gp <= rough else 0.0
+                s[S_EDGE1] = 1.0 if gm <= rough else 0.0
+                s[S_SEALED] = 1.0 if (gp <= rough and gm <= rough) else 0.0
+                vd = cst[_C_V_DEAD]
+                s[S_VOLUME] = s[S_EXT_VOLUME] if s[S_EXT_VOLUME] > vd else vd
+                s[S_F_NORMAL] += s[S_EXT_FN]
+                fn += s[S_EXT_FN]
+        if fn != 0.0:
+            b[B_FX] += fx
+            b[B_FY] += fy
+            b[B_M] += mz
+            fn_tot += fn
+        if s[S_EDGE0] != 0.0 or s[S_EDGE1] != 0.0:
+            any_edge = True
+        vols[j] = s[S_VOLUME]
+        gaps[j] = s[S_DELTA]
+        leaks[j] = _leak_area(cst, s, rough)
+    return 0, fn_tot, any_edge
+
+
+@njit
+def suction_and_outline(B, G, S, cst, prm, gauge, outline, O):
+    """Suction of the chamber gauges ``gauge`` [Pa] on the cups' bodies and the airframe
+    outline's contact (kernel, after :func:`cups_step` and the pneumatic step).
+
+    The vacuum ``-gauge`` loads the lips from the next step on (``S_DP``, explicit coupling);
+    the suction ``gauge * mouth area`` acts along the surface normal at the mouth centre. The
+    outline points ``outline`` (airframe frame) that penetrate the surface get a penalty force
+    (``prm[P_K_AIR]``, ``prm[P_C_AIR]``) with stick-spring friction (anchors in ``O``). Returns
+    the outline's normal force [N]."""
+    area = cst[_C_MOUTH]
+    for j in range(G.shape[0]):
+        gp = gauge[j]
+        s = S[j]
+        s[S_DP] = -gp if gp < 0.0 else 0.0
+        if gp < 0.0:
+            b = B[int(G[j, G_BODY])]
+            f = gp * area
+            b[B_FY] += f
+            b[B_M] += (s[S_CX] - b[B_X]) * f
+    a = B[0]
+    c, sn = a[B_C], a[B_S]
+    f_air = 0.0
+    if a[B_Y] < prm[P_OUT_REACH]:
+        mu, kt = prm[P_MU], prm[P_KT]
+        ct = prm[P_CN]
+        k_air, c_air = prm[P_K_AIR], prm[P_C_AIR]
+        for i in range(outline.shape[0]):
+            px, py = outline[i, 0], outline[i, 1]
+            ry = sn * px + c * py
+            y = a[B_Y] + ry
+            if y < 0.0:
+                rx = c * px - sn * py
+                vx = a[B_VX] - a[B_OM] * ry
+                vy = a[B_VY] + a[B_OM] * rx
+                fn = -k_air * y - c_air * vy
+                if fn < 0.0:
+                    fn = 0.0
+                ft = _friction(O[i], 0, a[B_X] + rx, vx, fn, mu, kt, ct)
+                a[B_FX] += ft
+                a[B_FY] += fn
+                a[B_M] += rx * fn - ry * ft
+                f_air += fn
+            else:
+                O[i, 1] = 0.0
+    return f_air

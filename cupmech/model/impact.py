@@ -32,8 +32,11 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from cupmech.model.airframe import add_airframe, gravity_in_surface_frame, outline_points
-from cupmech.model.cup import CupState, cup_constants, evaluate_cup, leak_area
+from cupmech.model import cup as _cup
+from cupmech.model.cup import CupState, cup_constants
 from cupmech.model.gripper import add_gripper, gripper_sides, slider_com_geometry
 
 __all__ = ["ImpactSetup", "ImpactRecord", "ImpactModel", "FullImpactModel", "hold_check", "STANDOFF",
@@ -131,10 +134,17 @@ class _Body:
 
 
 class _Cup:
-    __slots__ = ("name", "body", "cx", "cy", "nx", "ny", "state", "Cx", "Cy", "gx", "gy")
+    __slots__ = ("name", "body", "cx", "cy", "nx", "ny", "state")
 
-    def __init__(self):
-        self.Cy = 1.0
+    @property
+    def Cx(self) -> float:
+        """Mouth centre, tangential [m] (surface frame), at the last step."""
+        return float(self.state.s[_cup.S_CX])
+
+    @property
+    def Cy(self) -> float:
+        """Mouth centre height above the surface [m] at the last step."""
+        return float(self.state.s[_cup.S_CY])
 
 
 class _NetworkAdapter:
@@ -255,6 +265,9 @@ class ImpactModel:
         self.cups = []
         ib = 1
         v0 = self.cc.rest_volume()
+        n_cups = sum(len(gh.mounts) for gh in self.grippers)
+        # the state of all cups, one row each, shared by the step kernel and the CupState views
+        self._S = np.zeros((n_cups, _cup.N_STATE))
         for gh in self.grippers:
             carrier = 0
             if gh.node >= 0:
@@ -264,7 +277,8 @@ class ImpactModel:
                 cu = _Cup()
                 cu.name, cu.body = mt.name, (0 if mt.carrier < 0 else carrier)
                 cu.cx, cu.cy, cu.nx, cu.ny = mt.cx, mt.cy, mt.nx, mt.ny
-                cu.state = CupState(v0)
+                cu.state = CupState(v0, row=self._S[len(self.cups)])
+                cu.state.s[_cup.S_CY] = 1.0
                 self.cups.append(cu)
         self.springs = [gh.spring for gh in self.grippers if gh.spring >= 0]
         self._r_cm = slider_com_geometry(grip)[0] if grip.kind == "wheel" else 0.0
@@ -277,12 +291,8 @@ class ImpactModel:
                     self._chutes.append((ib, gh.spring, gh.chute_friction_arm))
                 ib += 1
         self.pneu = self._make_pneumatics(v0)
-        self.out_states = [None] * len(self.outline)
-        from cupmech.model.cup import ContactPoint
-
-        self.out_states = [ContactPoint() for _ in self.outline]
         n = len(self.cups)
-        self._vols, self._gaps, self._leaks, self._zeros = [0.0] * n, [0.0] * n, [0.0] * n, [0.0] * n
+        self._vols, self._gaps, self._leaks = np.zeros(n), np.zeros(n), np.zeros(n)
         self._rest_volume = self.cc.rest_volume()
         self._reach = self.cc.R_tip + self.cc.tip_offset + 1e-3
         self._reach_vac = self._reach + (self.cc.L - self.cc.h_l)
@@ -291,9 +301,27 @@ class ImpactModel:
         self._k_air = model.contact.airframe_stiffness
         self._c_air = 2.0 * model.contact.pad_damping_ratio * math.sqrt(self._k_air * quad.mass.system / 4.0)
         self._outline_reach = max(math.hypot(px, py) for px, py in self.outline)
+        # the step kernels' arrays (cupmech.model.cup.cups_step / suction_and_outline)
+        self._cst, self._tab_d, self._tab_p = _cup.pack_constants(self.cc)
+        B = self._B = np.zeros((len(bodies), _cup.N_BODY))
+        for i, b in enumerate(bodies):
+            B[i, _cup.B_I0], B[i, _cup.B_RX], B[i, _cup.B_RY], B[i, _cup.B_RTH] = b.i0, b.rx, b.ry, b.rth
+        self._G = np.array([[cu.body, cu.cx, cu.cy, cu.nx, cu.ny] for cu in self.cups], dtype=np.float64)
+        prm = self._prm = np.zeros(_cup.N_PARAM)
+        mu, rough, kt, cn = self._consts
+        prm[_cup.P_MU], prm[_cup.P_ROUGH], prm[_cup.P_KT], prm[_cup.P_CN], prm[_cup.P_H] = mu, rough, kt, cn, self.h
+        prm[_cup.P_REACH], prm[_cup.P_REACH_VAC], prm[_cup.P_REST_V] = self._reach, self._reach_vac, self._rest_volume
+        prm[_cup.P_WITH_LIPS] = 1.0 if self._with_lips else 0.0
+        prm[_cup.P_K_AIR], prm[_cup.P_C_AIR], prm[_cup.P_OUT_REACH] = self._k_air, self._c_air, self._outline_reach
+        self._outline = np.array(self.outline, dtype=np.float64).reshape(-1, 2)
+        self._O = np.zeros((len(self.outline), 2))      # outline contacts' (anchor, active)
         self._prev_sealed = set()
         self._peak_done = False
         mbs.SetPreStepUserFunction(self._prestep)
+
+    #: the reduced lips act (False: the lips are modelled elsewhere and read out into the cup
+    #: states, :meth:`cupmech.model.cup.CupState.set_lip_readout`)
+    _with_lips = True
 
     def _add_extras(self, mbs):
         """Hook for items added before ``Assemble`` (the ANCF lips of the full model)."""
@@ -350,114 +378,32 @@ class ImpactModel:
 
     def _step(self, mbs, t):
         sd = mbs.systemData
-        # Python floats: NumPy scalars would make every later scalar operation several times slower
-        q = sd.GetODE2Coordinates().tolist()
-        v = sd.GetODE2Coordinates_t().tolist()
         rec = self.record
         h = self.h
-        isfinite = math.isfinite
-        for b in self.bodies:
-            i = b.i0
-            b.x = x = b.rx + q[i]
-            b.y = y = b.ry + q[i + 1]
-            b.th = th = b.rth + q[i + 2]
-            b.vx, b.vy, b.om = v[i], v[i + 1], v[i + 2]
-            b.fx = b.fy = b.m = 0.0
-            b.c = math.cos(th)
-            b.s = math.sin(th)
-            if not (isfinite(x) and isfinite(y) and isfinite(th) and isfinite(b.vx + b.vy + b.om)):
-                rec.diverged = True
-                rec.diverged_reason = "non-finite state"
-                return False
-        mu, rough, kt, cn = self._consts
-        ct = cn
-        cc = self.cc
-        # a cup whose mouth centre is farther than this cannot touch: the mouth radius and the
-        # lip's outer face plus 1 mm, and under a vacuum the largest extension of a lip pulled
-        # straight along the axis (L - h_l, as the vacuum can pull the ANCF lip)
-        reach, reach_vac = self._reach, self._reach_vac
-        rest_v = self._rest_volume
-        fn_tot = 0.0
-        vols, gaps, leaks = self._vols, self._gaps, self._leaks
-        bodies = self.bodies
-        any_edge = False
-        for j, cu in enumerate(self.cups):
-            b = bodies[cu.body]
-            c, s = b.c, b.s
-            Cx = b.x + c * cu.cx - s * cu.cy
-            Cy = b.y + s * cu.cx + c * cu.cy
-            cu.Cx, cu.Cy = Cx, Cy
-            st = cu.state
-            if Cy > (reach if st.dp == 0.0 else reach_vac):
-                if st.f_normal != 0.0 or st.edge_in[0] or st.edge_in[1] or st.lip[0].active or st.lip[1].active:
-                    for p in st.lip + st.rim + (st.trig,):
-                        p.active = False
-                    st.edge_in[0] = st.edge_in[1] = False
-                    st.sealed = False
-                    st.f_trigger = st.delta = st.f_normal = 0.0
-                st.gap_edge[0] = st.gap_edge[1] = Cy
-                st.volume = rest_v
-                vols[j] = rest_v
-                gaps[j] = 0.0
-                leaks[j] = cc.mouth_area
-                continue
-            nx = c * cu.nx - s * cu.ny
-            ny = s * cu.nx + c * cu.ny
-            fx, fy, mz, fn = self._evaluate(cu, b, Cx, Cy, nx, ny, mu, kt, ct, cn, rough, h)
-            if fn != 0.0:
-                b.fx += fx
-                b.fy += fy
-                b.m += mz
-                fn_tot += fn
-            if st.edge_in[0] or st.edge_in[1]:
-                any_edge = True
-            vols[j] = st.volume
-            gaps[j] = st.delta
-            leaks[j] = leak_area(cc, st, rough)
-        # pneumatics and suction
-        gauge = self.pneu.advance(h, vols, gaps, leaks)
-        area = cc.mouth_area
-        for cu, gp in zip(self.cups, gauge):
-            # the vacuum loads the lips from the next step on (explicit coupling)
-            cu.state.dp = -gp if gp < 0.0 else 0.0
-            if gp < 0.0:
-                b = bodies[cu.body]
-                f = gp * area
-                b.fy += f
-                b.m += (cu.Cx - b.x) * f
-        # airframe outline
-        a = bodies[0]
-        c, s = a.c, a.s
-        f_air = 0.0
-        if a.y < self._outline_reach:
-            k_air = self._k_air
-            for (px, py), cp in zip(self.outline, self.out_states):
-                ry = s * px + c * py
-                y = a.y + ry
-                if y < 0.0:
-                    rx = c * px - s * py
-                    vx = a.vx - a.om * ry
-                    vy = a.vy + a.om * rx
-                    fn = -k_air * y - self._c_air * vy
-                    if fn < 0.0:
-                        fn = 0.0
-                    ft = cp.friction(a.x + rx, vx, fn, mu, kt, ct)
-                    a.fx += ft
-                    a.fy += fn
-                    a.m += rx * fn - ry * ft
-                    f_air += fn
-                else:
-                    cp.active = False
+        B = self._B
+        status, fn_tot, any_edge = _cup.cups_step(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), B, self._G,
+                                                  self._S, self._cst, self._tab_d, self._tab_p, self._prm,
+                                                  self._vols, self._gaps, self._leaks)
+        if status:
+            rec.diverged = True
+            rec.diverged_reason = "non-finite state"
+            return False
+        # pneumatics, then the suction (the vacuum loads the lips from the next step on) and
+        # the airframe outline
+        gauge = self.pneu.advance(h, self._vols, self._gaps, self._leaks)
+        f_air = _cup.suction_and_outline(B, self._G, self._S, self._cst, self._prm,
+                                         np.asarray(gauge, dtype=np.float64), self._outline, self._O)
         fn_tot += f_air
         # loads (skip unchanged zero loads)
         setp = mbs.SetLoadParameter
-        for b in bodies:
+        for b, row in zip(self.bodies, B.tolist()):
+            b.x, b.y, b.th, b.vx, b.vy, b.om, b.fx, b.fy, b.m, b.c, b.s = row[4:]
             if b.fx != 0.0 or b.fy != 0.0 or b.m != 0.0 or b.loaded:
                 setp(b.lf, "loadVector", [b.fx, b.fy, 0.0])
                 setp(b.lt, "loadVector", [0.0, 0.0, b.m])
                 b.loaded = b.fx != 0.0 or b.fy != 0.0 or b.m != 0.0
         for ib, conn, arm in self._chutes:
-            b = bodies[ib]
+            b = self.bodies[ib]
             mbs.SetObjectParameter(conn, "dynamicFrictionForce", arm * math.hypot(b.fx, b.fy))
         return self._bookkeeping(mbs, t, fn_tot, f_air, gauge, any_edge)
 
@@ -543,10 +489,6 @@ class ImpactModel:
             rec.never_contacted = True
             return False
         return True
-
-    def _evaluate(self, cu, b, Cx, Cy, nx, ny, mu, kt, ct, cn, rough, h):
-        return evaluate_cup(self.cc, cu.state, Cx, Cy, nx, ny, b.x, b.y, b.vx, b.vy, b.om,
-                            mu, kt, ct, cn, rough, h)
 
     def pivot_torque(self, i: int) -> float:
         """Moment [N m] of the contact and suction loads on slider body ``i`` (``bodies[i]``,

@@ -52,7 +52,6 @@ import math
 
 import numpy as np
 
-from cupmech.model.cup import evaluate_cup
 from cupmech.model.impact import ImpactModel
 
 __all__ = ["FullImpactModel"]
@@ -117,6 +116,7 @@ class FullImpactModel(ImpactModel):
 
     lip_build_margin = 1.5e-3
     _store_solver = False
+    _with_lips = False      # the ANCF lips' read-out replaces the reduced lips in the cup states
     #: Repeat a step when a lip point's stick/slip state changes (True), or only when a point
     #: comes into or out of contact, the new friction state acting from the next step (False).
     #: Measured on the MD-Gripper at the nominal condition: the lag changed the peak force by
@@ -252,7 +252,7 @@ class FullImpactModel(ImpactModel):
             self._pending = pending
             return False
         for cu in self.cups:
-            cu.state._lip = None
+            cu.state.set_lip_readout(None, None, None, None)
         batch = self._lip_batch(mbs)
         if batch is not None:
             vol, gap, fn, _ = batch.readout(mbs, q, np.asarray(sd.GetODE2Coordinates_t()))
@@ -269,7 +269,7 @@ class FullImpactModel(ImpactModel):
                     # value (a jump would drop the chamber pressure by ~3 kPa in one step and
                     # ring the new lips by ~0.4 mm)
                     off[j] = v - self._rest_volume
-                self.cups[j].state._lip = (gap[2 * k], gap[2 * k + 1], v - off[j], fn[2 * k] + fn[2 * k + 1])
+                self.cups[j].state.set_lip_readout(gap[2 * k], gap[2 * k + 1], v - off[j], fn[2 * k] + fn[2 * k + 1])
         self.pneu.t_now = t
         ok = super()._step(mbs, t)
         if batch is not None:
@@ -309,24 +309,6 @@ class FullImpactModel(ImpactModel):
             setp(b.lf, "loadVector", [b.fx, b.fy, 0.0])
             setp(b.lt, "loadVector", [0.0, 0.0, b.m])
             b.loaded = True
-
-    def _evaluate(self, cu, b, Cx, Cy, nx, ny, mu, kt, ct, cn, rough, h):
-        st = cu.state
-        out = evaluate_cup(self.cc, st, Cx, Cy, nx, ny, b.x, b.y, b.vx, b.vy, b.om, mu, kt, ct, cn, rough, h,
-                           with_lips=False)
-        lip = getattr(st, "_lip", None)
-        if lip is None:
-            # lips not built or far: rigid lips in the air, nothing touches them
-            st.edge_in[0] = st.edge_in[1] = False
-            st.sealed = False
-            return out
-        gp, gm, vol, fn = lip
-        st.gap_edge[0], st.gap_edge[1] = gp, gm
-        st.edge_in[0], st.edge_in[1] = gp <= rough, gm <= rough
-        st.sealed = st.edge_in[0] and st.edge_in[1]
-        st.volume = max(vol, self.cc.v_dead)
-        st.f_normal += fn
-        return out[0], out[1], out[2], out[3] + fn
 
     # ------------------------------------------------------------------ run
     def _settings(self, t0: float, t1: float):

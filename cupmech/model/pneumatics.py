@@ -49,8 +49,13 @@ Time stepping
     areas, keeps pressures positive, conserves mass exactly when the pump is off (flows are
     antisymmetric) and converges with order 1 in the step size (``tests/test_pneumatics.py``).
     Intended call: once per Exudyn step from a pre-step user function with ``dt = h``;
-    :meth:`PneumaticNetwork.advance` is the same step on plain float lists with end-of-step
-    volumes (the path of the impact models, a few microseconds per cup).
+    :meth:`PneumaticNetwork.advance` is the same step on float sequences or arrays with
+    end-of-step volumes (the path of the impact models). Both run the step as one kernel call
+    on the state held in float64 arrays; the kernels (``_step_kernel``, ``_arrowhead``,
+    ``_solve_chamber``, ``_orifice_scalar``, ``_pump_flow``) are plain Python over floats and
+    float64 arrays, compiled by Numba when available (:mod:`cupmech.model._jit`; about 2
+    microseconds per ``advance`` of six cups) and otherwise run as they are, with the same
+    results.
 
 Lip check valve (option ``vent_area``)
     The lip seals against a lower inside pressure only; an overpressure in the chamber (a
@@ -66,6 +71,7 @@ import math
 import numpy as np
 
 from cupmech.errors import CupmechInputError
+from cupmech.model._jit import njit
 
 __all__ = [
     "R_AIR", "GAMMA_AIR", "CRITICAL_RATIO", "orifice_mass_flow", "orifice_mass_flow_derivatives",
@@ -105,8 +111,10 @@ _XL = 1.0 - _EPS_LIN
 _PSI_L = math.sqrt(_C * (_XL**_E1 - _XL**_E2))
 
 
-def _orifice_scalar(p_up: float, p_dn: float, g: float):
-    """Fast scalar (mdot, d/dp_up, d/dp_dn) for air; ``g = cd A / sqrt(R T)``."""
+@njit
+def _orifice_scalar(p_up, p_dn, g):
+    """Scalar ``(mdot, d/dp_up, d/dp_dn)`` for air [kg/s, kg/(s Pa)]; ``g = cd A / sqrt(R T)``
+    [m s]. A kernel (compiled when Numba is available)."""
     if g == 0.0:
         return 0.0, 0.0, 0.0
     if p_up >= p_dn:
@@ -180,6 +188,60 @@ def trigger_area(gap, r_h: float, side_opening_area: float):
     return float(a) if np.ndim(a) == 0 else a
 
 
+# Packed scalar parameters of a network (``PneumaticNetwork._par``, float64), read by the kernels.
+# Module-level ints: compile-time constants under Numba.
+_P_RT = 0           #: R T [J/kg]
+_P_PA = 1           #: ambient pressure [Pa]
+_P_CDT = 2          #: trigger conductance per area cd / sqrt(R T) [s/m]
+_P_CDL = 3          #: leak conductance per area cd_leak / sqrt(R T) [s/m]
+_P_GV = 4           #: check-valve conductance cd_leak vent_area / sqrt(R T) [m s]
+_P_ASIDE = 5        #: trigger side opening area [m^2]
+_P_TWO_PI_RH = 6    #: 2 pi r_h [m]
+_P_QFREE = 7        #: pump free flow [m^3/s]
+_P_VACMAX = 8       #: pump shut-off vacuum [Pa]
+_P_PUMP = 9         #: pump running (1.0) or off (0.0)
+_N_PAR = 10
+
+# Columns of the per-step work array ``PneumaticNetwork._wk`` (float64, (n + 1, _N_WK)). Rows
+# 0..k-1 of the first columns hold the k chambers with an open trigger (chamber index in
+# ``_iw[j]``), _W_MNEW the new masses (rows 0..n: line, chambers), _W_VN the end-of-step
+# chamber volumes (rows 0..n-1).
+_W_C = 0            #: c_i = V_i / (R T) [kg/Pa]
+_W_M = 1            #: old mass m_i [kg]
+_W_GT = 2           #: trigger conductance [m s]
+_W_GL = 3           #: leak conductance [m s]
+_W_P0 = 4           #: old-mass pressure m_i / c_i [Pa]
+_W_P = 5            #: pressure iterate [Pa]
+_W_F = 6            #: arrow-head: net inflow [kg/s]
+_W_R = 7            #: arrow-head: residual, then Newton update
+_W_A = 8            #: arrow-head: diagonal of the Schur elimination
+_W_E = 9            #: arrow-head: coupling h d mdot_trig / d p_L
+_W_ML = 10          #: nested: leak flow of the last evaluation [kg/s]
+_W_MT = 11          #: nested: trigger flow of the last evaluation [kg/s]
+_W_MNEW = 12
+_W_VN = 13
+_N_WK = 14
+
+_ARROWHEAD_ITER = 8  #: iterations of the arrow-head fast path before the safeguarded fallback
+
+
+class _Param:
+    """A scalar parameter of :class:`PneumaticNetwork`; assigning it re-packs ``_par``."""
+
+    def __set_name__(self, owner, name):
+        self.slot = "_p_" + name
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        return obj.__dict__[self.slot]
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.slot] = value
+        if "_par" in obj.__dict__:
+            obj._pack()
+
+
 class PneumaticNetwork:
     """Line (plenum) at the pump plus ``n_cups`` cup chambers; state = gas masses.
 
@@ -210,17 +272,36 @@ class PneumaticNetwork:
     Attributes
     ----------
     pressures : ndarray (1 + n_cups,)
-        ``[p_line, p_1, ..., p_n]`` absolute [Pa] (read-only view of the state).
+        ``[p_line, p_1, ..., p_n]`` absolute [Pa] (a copy computed from the state).
+    pa, RT, cd, cd_leak, q_free, vac_max, r_h, a_side, pump_on, vent_area
+        Scalar parameters (ambient pressure [Pa], R T [J/kg], discharge coefficients [1], pump
+        free flow [m^3/s] and shut-off vacuum [Pa], trigger radius [m] and side opening area
+        [m^2], pump switch, check-valve area [m^2]). They may be reassigned (e.g. the impact
+        model's adapter raises ``vent_area``); the packed copy the kernels read follows.
 
     Notes
     -----
     Two steppers share one implicit (backward-Euler) solver: :meth:`step` (validated, NumPy
-    friendly, sub-steps, volume rates) and :meth:`advance` (the fast scalar path of the impact
-    pre-step: plain float lists, end-of-step volumes, returns the chamber gauges). In both,
-    a chamber whose trigger is closed is decoupled from the line, so it is solved by its own
-    scalar Newton iteration (none at all when nothing flows), and only the line and the cups
-    with an open trigger form the arrow-head system.
+    friendly, sub-steps, volume rates) and :meth:`advance` (the fast path of the impact
+    pre-step: sequences or float64 arrays, end-of-step volumes, returns the chamber gauges). In
+    both, a chamber whose trigger is closed is decoupled from the line, so it is solved by its
+    own scalar Newton iteration (none at all when nothing flows), and only the line and the cups
+    with an open trigger form the arrow-head system. The solver is one kernel call per step
+    (:func:`_step_kernel`, compiled by Numba when available, see :mod:`cupmech.model._jit`) on
+    the state kept as float64 arrays ``_m`` (gas masses [kg]), ``_vol`` (volumes [m^3]) and
+    ``_mdot`` (mass-change rates of the last step [kg/s]), each ``[line, chamber 1..n]``.
     """
+
+    pa = _Param()
+    RT = _Param()
+    cd = _Param()
+    cd_leak = _Param()
+    q_free = _Param()
+    vac_max = _Param()
+    r_h = _Param()
+    a_side = _Param()
+    pump_on = _Param()
+    vent_area = _Param()
 
     def __init__(self, pneumatics, n_cups: int, chamber_volumes0, *, cup=None, p_line0=None,
                  p_chambers0=None, pump_on: bool = True, vent_area: float = 0.0):
@@ -256,37 +337,58 @@ class PneumaticNetwork:
         p = [pl] + [float(x) for x in pc]
         if not all(math.isfinite(x) and x > 0 for x in p):
             raise CupmechInputError("initial pressures: must be finite and > 0 Pa")
-        self._vol = [self.v_line] + [float(x) for x in v0]   # volumes the masses refer to
-        self._m = [pi * vi / self.RT for pi, vi in zip(p, self._vol)]  # gas masses [kg]
-        self._sq = math.sqrt(self.RT)
-        self._mdot = [0.0] * (n + 1)   # mass flows of the last step [kg/s] (Newton predictor)
+        # state, [line, chamber 1..n]: volumes the masses refer to [m^3], gas masses [kg], mass
+        # flows of the last step [kg/s] (the Newton predictor)
+        self._vol = np.array([self.v_line] + [float(x) for x in v0], dtype=np.float64)
+        self._m = np.array([pi * vi / self.RT for pi, vi in zip(p, self._vol.tolist())], dtype=np.float64)
+        self._mdot = np.zeros(n + 1)
+        self._par = np.empty(_N_PAR)
+        self._pack()
+        self._wk = np.zeros((n + 1, _N_WK))           # kernel work arrays (see _W_*)
+        self._iw = np.zeros(n, dtype=np.int64)
+        self._gauge = np.zeros(n)                      # chamber gauges of the last step [Pa]
         self.time = 0.0
         self.last_iterations = 0
+
+    def _pack(self) -> None:
+        """Copy the scalar parameters into ``_par`` (the kernels' view, see ``_P_*``)."""
+        sq = math.sqrt(self.RT)
+        self._sq = sq
+        par = self._par
+        par[_P_RT] = self.RT
+        par[_P_PA] = self.pa
+        par[_P_CDT] = self.cd / sq
+        par[_P_CDL] = cdl = self.cd_leak / sq
+        par[_P_GV] = cdl * self.vent_area
+        par[_P_ASIDE] = self.a_side
+        par[_P_TWO_PI_RH] = 2.0 * math.pi * self.r_h
+        par[_P_QFREE] = self.q_free
+        par[_P_VACMAX] = self.vac_max
+        par[_P_PUMP] = 1.0 if self.pump_on else 0.0
 
     # -- state -------------------------------------------------------------------------------
     @property
     def pressures(self) -> np.ndarray:
         """``[p_line, p_1..p_n]`` absolute pressures [Pa]."""
-        return np.array(self._m) * self.RT / np.array(self._vol)
+        return self._m * self.RT / self._vol
 
     @property
     def masses(self) -> np.ndarray:
-        """Gas masses ``[m_line, m_1..m_n]`` [kg]."""
-        return np.array(self._m)
+        """Gas masses ``[m_line, m_1..m_n]`` [kg] (a copy)."""
+        return self._m.copy()
 
     @property
     def volumes(self) -> np.ndarray:
-        """Chamber volumes of the current state [m^3] (n,)."""
-        return np.array(self._vol[1:])
+        """Chamber volumes of the current state [m^3] (n,) (a copy)."""
+        return self._vol[1:].copy()
 
     def chamber_gauge(self) -> np.ndarray:
         """Chamber gauge pressures ``p_i - p_ambient`` [Pa] (negative = vacuum)."""
         return self.pressures[1:] - self.pa
 
     def chamber_gauges(self) -> list:
-        """Chamber gauge pressures [Pa] as a list of floats (no NumPy; the fast path)."""
-        RT, pa = self.RT, self.pa
-        return [m * RT / v - pa for m, v in zip(self._m[1:], self._vol[1:])]
+        """Chamber gauge pressures [Pa] as a list of Python floats."""
+        return (self._m[1:] * self.RT / self._vol[1:] - self.pa).tolist()
 
     def line_gauge(self) -> float:
         """Line gauge pressure [Pa]."""
@@ -305,9 +407,10 @@ class PneumaticNetwork:
             v = np.asarray(volumes, dtype=float).reshape(-1)
             if v.size != self.n or np.any(~np.isfinite(v)) or np.any(v <= 0):
                 raise CupmechInputError(f"volumes: need {self.n} finite values > 0 m^3")
-            self._vol = [self.v_line] + [float(x) for x in v]
-        self._m = [float(pi) * vi / self.RT for pi, vi in zip(p, self._vol)]
-        self._mdot = [0.0] * (self.n + 1)
+            self._vol[0] = self.v_line
+            self._vol[1:] = v
+        self._m[:] = p * self._vol / self.RT
+        self._mdot[:] = 0.0
 
     def settle_line(self) -> None:
         """Put the line at the pump's shut-off vacuum (pump running long before the impact,
@@ -325,17 +428,8 @@ class PneumaticNetwork:
         return trigger_area(g, self.r_h, self.a_side), la
 
     def _pump(self, pl):
-        """Pump mass outflow [kg/s] and its derivative with respect to ``p_line``."""
-        if not self.pump_on:
-            return 0.0, 0.0
-        frac = 1.0 - (self.pa - pl) / self.vac_max
-        if frac <= 0.0:
-            return 0.0, 0.0
-        if frac >= 1.0:
-            q, dq = self.q_free, 0.0
-        else:
-            q, dq = self.q_free * frac, self.q_free / self.vac_max
-        return pl * q / self.RT, (q + pl * dq) / self.RT
+        """Pump mass outflow [kg/s] and its derivative with respect to ``p_line`` [kg/(s Pa)]."""
+        return _pump_flow(self._par, float(pl))
 
     def mass_flows(self, p, trig_areas, leak_areas):
         """Net mass inflow ``[dm_line, dm_1..dm_n]/dt`` [kg/s] at pressures ``p`` and its
@@ -447,34 +541,37 @@ class PneumaticNetwork:
         v_end = [max(v + dt * r, 0.5 * v) for v, r in zip(v_start, vd)]
         ns = max(1, int(substeps))
         h = dt / ns
+        ga = np.array(g, dtype=np.float64)
+        lg = np.array(la, dtype=np.float64)
         for k in range(1, ns + 1):
             w = k / ns
-            vk = [a + (b - a) * w for a, b in zip(v_start, v_end)]
-            self._implicit_euler(h, vk, g, la, tol, max_iter)
+            vk = np.array([a + (b - a) * w for a, b in zip(v_start, v_end)], dtype=np.float64)
+            self._implicit_euler(h, vk, ga, lg, tol, max_iter, 0.0)
         self.time += dt
         return self.pressures
 
     def advance(self, dt: float, volumes, gaps, leak_areas, *, tol: float = 1e-7, max_iter: int = 30) -> list:
-        """Fast scalar step (the impact pre-step path): one backward-Euler step of ``dt`` [s].
+        """Fast step (the impact pre-step path): one backward-Euler step of ``dt`` [s].
 
-        Same equations and solver as :meth:`step` with one sub-step, but the inputs are plain
-        sequences of ``n`` floats and are not validated beyond what keeps the solver sound
-        (volumes are floored at 1e-12 m^3, non-positive gaps are closed triggers, negative leak
-        areas count as 0). The default Newton tolerance is a relative pressure update of 1e-7
-        (~0.01 Pa at a vacuum): the masses stay exactly conserved (flows of the last
-        evaluation), and the pressures agree with the tight (1e-10) solution within 1 Pa
+        Same equations and solver as :meth:`step` with one sub-step, but the inputs are
+        sequences of ``n`` floats (or float64 arrays, passed on without a copy) and are not
+        validated beyond what keeps the solver sound (at least ``n`` values each; volumes are
+        floored at 1e-12 m^3, non-positive gaps are closed triggers, negative leak areas count as
+        0). The default Newton tolerance is a relative pressure update of 1e-7 (~0.01 Pa at a
+        vacuum): the masses stay exactly conserved (flows of the last evaluation), and the
+        pressures agree with the tight (1e-10) solution within 1 Pa
         (``tests/test_impact_pneumatics.py``).
 
         Parameters
         ----------
         dt : float
             Time step [s].
-        volumes : sequence of float
+        volumes : sequence of float or ndarray (n,)
             Chamber volumes at the *end* of the step [m^3] (the gas mass is carried over from
             the previous volume: the volume change acts implicitly).
-        gaps : sequence of float
+        gaps : sequence of float or ndarray (n,)
             Trigger gaps delta [m].
-        leak_areas : sequence of float
+        leak_areas : sequence of float or ndarray (n,)
             Lip leak areas to the atmosphere [m^2].
 
         Returns
@@ -482,226 +579,310 @@ class PneumaticNetwork:
         list of float
             Chamber gauge pressures [Pa] at the end of the step.
         """
-        v = [x if x > 1e-12 else 1e-12 for x in volumes]
-        self._implicit_euler(dt, v, gaps, leak_areas, tol, max_iter)
+        f64 = np.float64   # float64 arrays pass through without a copy
+        self._implicit_euler(dt, np.asarray(volumes, dtype=f64), np.asarray(gaps, dtype=f64),
+                             np.asarray(leak_areas, dtype=f64), tol, max_iter, 1e-12)
         self.time += dt
-        return self.chamber_gauges()
+        return self._gauge.tolist()
 
-    def _implicit_euler(self, h, v_new, gaps, leaks, tol, max_iter):
-        m_old = self._m
-        self._solve_step(h, v_new, gaps, leaks, tol, max_iter)
-        self._mdot = [(a - b) / h for a, b in zip(self._m, m_old)]
-
-    def _solve_step(self, h, v_new, gaps, leaks, tol, max_iter):
-        """One backward-Euler step of the masses (pure Python, safeguarded scalar Newton).
-
-        With ``c = V_new / (R T)`` the step solves, for the chambers and the line,
-
-        .. math::
-
-           F_i(p_i; p_L) = c_i p_i - m_i - h\\,(\\dot m_{leak,i}(p_i) - \\dot m_{trig,i}(p_i, p_L)) = 0,
-
-           G(p_L) = c_L p_L - m_L - h\\,(\\textstyle\\sum_i \\dot m_{trig,i}(p_i(p_L), p_L)
-                    - \\dot m_{pump}(p_L)) = 0.
-
-        Every ``F_i`` increases strictly with ``p_i`` and ``G`` (the chambers solved for the
-        given ``p_L``) with ``p_L``; the discrete maximum principle brackets each root between
-        the old-mass pressures ``m/c``, the ambient pressure and (line) the pump's shut-off
-        pressure. Each scalar equation is solved by Newton's method safeguarded by bisection of
-        its bracket: the orifice flow's square-root shape near zero pressure drop makes plain
-        Newton oscillate without converging when an area is large (an unsealed lip, ~1e-4 m^2).
-        Chambers with a closed trigger do not depend on ``p_L`` and are solved once (nothing to
-        solve when nothing flows); the line iteration re-solves only the open chambers,
-        warm-started. The masses are updated with the flows of the last evaluation, the same
-        numbers on both sides of every orifice, so mass is conserved to round-off.
-        """
-        n = self.n
-        RT = self.RT
-        sq = self._sq
-        pa = self.pa
-        cdt = self.cd / sq
-        cdl = self.cd_leak / sq
-        gv = cdl * self.vent_area
-        a_side = self.a_side
-        two_pi_rh = 2.0 * math.pi * self.r_h
-        m_old = self._m
-        m_new = list(m_old)
-        self._v_new = v_new
-        inner_iter = max_iter if max_iter > 60 else 60
-        solve = _solve_chamber
-        open_idx = []
-        its = 0
-        for i in range(n):
-            gi = gaps[i]
-            la = leaks[i]
-            gl = cdl * la if la > 0.0 else 0.0
-            ci = v_new[i] / RT
-            mi = m_old[i + 1]
-            if gi > 0.0:
-                a = two_pi_rh * gi
-                open_idx.append((i, ci, mi, cdt * (a if a < a_side else a_side), gl, mi / ci))
-                continue
-            # closed trigger: the chamber sees the atmosphere only (leak, check valve)
-            p = mi / ci
-            if p == pa or (gl == 0.0 and (gv == 0.0 or p <= pa)):
-                continue  # no flow: the mass is kept, the pressure follows the volume
-            p, ml, _, _, _, _, it = solve(ci, mi, h, 0.0, 0.0, gl, gv, pa, p, tol, inner_iter)
-            its = it if it > its else its
-            mm = mi + h * ml
-            m_new[i + 1] = mm if mm > 0.0 else ci * p
-        # the line with the open chambers: scalar safeguarded Newton on p_L
-        c0 = self._vol[0] / RT
-        m0 = m_old[0]
-        pl = m0 / c0
-        pump = self._pump
-        shut = self.pa - self.vac_max
-        if not open_idx and (not self.pump_on or pl <= shut * (1.0 + 1e-12)):
-            self.last_iterations = its   # the line alone at (or below) shut-off: nothing flows
-            self._vol = [self._vol[0]] + list(v_new)
-            self._m = m_new
-            return
-        lo = hi = pl
-        if self.pump_on and shut < lo:
-            lo = shut
-        for (_, ci, mi, _, _, p0) in open_idx:
-            a, b = (p0, pa) if p0 < pa else (pa, p0)
-            if a < lo:
-                lo = a
-            if b > hi:
-                hi = b
-        if self._arrowhead(h, c0, m0, pl, open_idx, gv, lo, hi, tol, m_new, its):
-            return
-        ps = [p0 for (_, _, _, _, _, p0) in open_idx]
-        res = [None] * len(open_idx)
-        it = 0
-        for it in range(1, max_iter + 1):
-            s_mt = 0.0
-            ds = 0.0
-            for j, (_, ci, mi, gt, gl, _) in enumerate(open_idx):
-                r = solve(ci, mi, h, pl, gt, gl, gv, pa, ps[j], tol, inner_iter)
-                res[j] = r
-                ps[j] = r[0]
-                s_mt += r[2]
-                ds += r[4] * (1.0 - h * r[3] / r[5])
-                its = r[6] if r[6] > its else its
-            mp, dmp = pump(pl)
-            G = c0 * pl - m0 - h * (s_mt - mp)
-            if G == 0.0:
-                break
-            dG = c0 - h * (ds - dmp)
-            if G > 0.0:
-                hi = pl
-            else:
-                lo = pl
-            d = G / dG
-            if (d if d > 0.0 else -d) <= tol * pl:
-                break
-            pn = pl - d
-            if not (lo < pn < hi):
-                pn = 0.5 * (lo + hi)
-            pl = pn
-        if not (math.isfinite(pl) and pl > 0.0):
+    def _implicit_euler(self, h, v_new, gaps, leaks, tol, max_iter, v_min):
+        """One backward-Euler step of ``h`` [s] to the end-of-step chamber volumes ``v_new``
+        [m^3] (1-D float64 arrays of >= n values, as ``gaps`` [m] and ``leaks`` [m^2]; volumes
+        floored at ``v_min``): one call of :func:`_step_kernel`, which updates ``_m``, ``_vol``,
+        ``_mdot`` and ``_gauge`` in place (nothing is changed if it fails)."""
+        it = _step_kernel(self._par, self._m, self._vol, self._mdot, v_new, gaps, leaks, float(h),
+                          float(tol), int(max_iter), float(v_min), self._wk, self._iw, self._gauge)
+        if it < 0:
+            if it == -2:
+                raise CupmechInputError(f"volumes/gaps/leak_areas: need {self.n} values each")
             raise RuntimeError("PneumaticNetwork.step: Newton diverged")
-        self.last_iterations = it if it > its else its
-        mm = m0 + h * (s_mt - mp)
-        m_new[0] = mm if mm > 0.0 else c0 * pl
-        for (i, ci, mi, _, _, _), r in zip(open_idx, res):
-            mm = mi + h * (r[1] - r[2])
-            m_new[i + 1] = mm if mm > 0.0 else ci * r[0]
-        self._vol = [self._vol[0]] + list(v_new)
-        self._m = m_new
+        self.last_iterations = it
 
-    def _arrowhead(self, h, c0, m0, pl, open_idx, gv, lo, hi, tol, m_new, its, max_iter: int = 8) -> bool:
-        """Fast path of the coupled step: plain Newton on the line and the open chambers
-        together (arrow-head Jacobian, O(k) per iteration). Accepted only if it converges within
-        ``max_iter`` iterations with every iterate inside the maximum-principle bracket
-        ``[lo, hi]``; otherwise the state is untouched and ``False`` is returned (the caller
-        then runs the safeguarded nested iteration). On success the masses are updated from the
-        flows of the last evaluation and ``True`` is returned."""
-        pa = self.pa
-        orf = _orifice_scalar
-        pump_on = self.pump_on
-        q0, vmax, RT = self.q_free, self.vac_max, self.RT
-        k = len(open_idx)
-        # predictor: the gas masses extrapolated with the previous step's mass flows (exact for
-        # steady flows; the implicit step itself does not depend on the start value)
-        md = self._mdot
-        ps = []
-        for e in open_idx:
-            x = (e[2] + h * md[e[0] + 1]) / e[1]
-            ps.append(lo if x < lo else (hi if x > hi else x))
-        x = (m0 + h * md[0]) / c0
-        pl = lo if x < lo else (hi if x > hi else x)
-        fs = [0.0] * k
-        rs = [0.0] * k
-        as_ = [0.0] * k
-        es = [0.0] * k
-        f0 = 0.0
-        it = 0
-        for it in range(1, max_iter + 1):
-            f0 = 0.0
-            jll = 0.0
-            r0_acc = 0.0
-            s0_acc = 0.0
-            j = 0
-            for _, ci, mi, gt, gl, _ in open_idx:
-                pc = ps[j]
-                mt, tu, td = orf(pc, pl, gt)
-                ml, _, ld = orf(pa, pc, gv if (pc > pa and gv > gl) else gl)
-                f0 += mt
-                jll += td
-                fj = ml - mt
-                fs[j] = fj
-                aj = ci - h * (ld - tu)
-                rj = ci * pc - mi - h * fj
-                ej = h * td
-                as_[j] = aj
-                rs[j] = rj
-                es[j] = ej
-                s0_acc -= h * tu * ej / aj
-                r0_acc -= h * tu * rj / aj
-                j += 1
-            if pump_on:
-                frac = 1.0 - (pa - pl) / vmax
-                if frac > 0.0:
-                    if frac >= 1.0:
-                        q, dq = q0, 0.0
-                    else:
-                        q, dq = q0 * frac, q0 / vmax
-                    f0 -= pl * q / RT
-                    jll -= (q + pl * dq) / RT
-            dp0 = (c0 * pl - m0 - h * f0 - r0_acc) / (c0 - h * jll - s0_acc)
-            err = (dp0 if dp0 > 0.0 else -dp0) / pl
-            for j in range(k):
-                d = (rs[j] - es[j] * dp0) / as_[j]
-                rs[j] = d
-                e = (d if d > 0.0 else -d) / ps[j]
-                if e > err:
-                    err = e
-            if err < tol:
-                break
-            pl -= dp0
-            if not (lo <= pl <= hi):
-                return False
-            for j in range(k):
-                x = ps[j] - rs[j]
-                if not (lo <= x <= hi):
-                    return False
-                ps[j] = x
-        else:
-            return False
-        self.last_iterations = it if it > its else its
-        mm = m0 + h * f0
-        m_new[0] = mm if mm > 0.0 else c0 * pl
+
+# ================================================================================ step kernels
+@njit
+def _pump_flow(par, pl):
+    """Pump mass outflow [kg/s] at line pressure ``pl`` [Pa] and its derivative [kg/(s Pa)]."""
+    if par[_P_PUMP] == 0.0:
+        return 0.0, 0.0
+    q_free = par[_P_QFREE]
+    vac_max = par[_P_VACMAX]
+    frac = 1.0 - (par[_P_PA] - pl) / vac_max
+    if frac <= 0.0:
+        return 0.0, 0.0
+    if frac >= 1.0:
+        q, dq = q_free, 0.0
+    else:
+        q, dq = q_free * frac, q_free / vac_max
+    RT = par[_P_RT]
+    return pl * q / RT, (q + pl * dq) / RT
+
+
+@njit
+def _commit(par, m, vol, mdot, wk, h, gauge):
+    """Accept the step: volumes and masses from the work array, ``mdot = (m_new - m_old) / h``,
+    chamber gauges ``m RT / V - p_a`` [Pa]."""
+    n = m.shape[0] - 1
+    RT = par[_P_RT]
+    pa = par[_P_PA]
+    for i in range(n):
+        vol[i + 1] = wk[i, _W_VN]
+    for i in range(n + 1):
+        mm = wk[i, _W_MNEW]
+        mdot[i] = (mm - m[i]) / h
+        m[i] = mm
+    for i in range(n):
+        gauge[i] = m[i + 1] * RT / vol[i + 1] - pa
+
+
+@njit
+def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min, wk, iw, gauge):
+    """One backward-Euler step of the masses (safeguarded scalar Newton), in place.
+
+    With ``c = V_new / (R T)`` the step solves, for the chambers and the line,
+
+    .. math::
+
+       F_i(p_i; p_L) = c_i p_i - m_i - h\\,(\\dot m_{leak,i}(p_i) - \\dot m_{trig,i}(p_i, p_L)) = 0,
+
+       G(p_L) = c_L p_L - m_L - h\\,(\\textstyle\\sum_i \\dot m_{trig,i}(p_i(p_L), p_L)
+                - \\dot m_{pump}(p_L)) = 0.
+
+    Every ``F_i`` increases strictly with ``p_i`` and ``G`` (the chambers solved for the
+    given ``p_L``) with ``p_L``; the discrete maximum principle brackets each root between
+    the old-mass pressures ``m/c``, the ambient pressure and (line) the pump's shut-off
+    pressure. The coupled system is first tried by plain Newton on the arrow-head Jacobian
+    (:func:`_arrowhead`); if that leaves the bracket or does not converge quickly, each scalar
+    equation is solved by Newton's method safeguarded by bisection of its bracket: the orifice
+    flow's square-root shape near zero pressure drop makes plain Newton oscillate without
+    converging when an area is large (an unsealed lip, ~1e-4 m^2). Chambers with a closed
+    trigger do not depend on ``p_L`` and are solved once (nothing to solve when nothing
+    flows); the line iteration re-solves only the open chambers, warm-started. The masses are
+    updated with the flows of the last evaluation, the same numbers on both sides of every
+    orifice, so mass is conserved to round-off.
+
+    Parameters
+    ----------
+    par : ndarray (_N_PAR,)
+        Packed parameters (``_P_*``).
+    m, vol, mdot : ndarray (1 + n,)
+        State ``[line, chambers]``: gas masses [kg], volumes [m^3], last mass-change rates
+        [kg/s]; updated in place on success.
+    v_new, gaps, leaks : ndarray (>= n,)
+        End-of-step chamber volumes [m^3] (floored at ``v_min``), trigger gaps [m] (<= 0
+        closed), leak areas [m^2] (<= 0 none).
+    h, tol, max_iter
+        Step [s], relative Newton tolerance, line iterations (chambers: at least 60).
+    wk, iw : ndarray (n + 1, _N_WK) float64, (n,) int64
+        Work arrays (``_W_*``).
+    gauge : ndarray (n,)
+        Out: chamber gauge pressures [Pa] at the end of the step.
+
+    Returns
+    -------
+    int
+        Newton iterations of the step (the largest count of any scalar or coupled iteration);
+        -1 if the line iteration diverged, -2 if an input has fewer than ``n`` values (then
+        nothing is modified).
+    """
+    n = m.shape[0] - 1
+    if v_new.shape[0] < n or gaps.shape[0] < n or leaks.shape[0] < n:
+        return -2
+    RT = par[_P_RT]
+    pa = par[_P_PA]
+    cdt = par[_P_CDT]
+    cdl = par[_P_CDL]
+    gv = par[_P_GV]
+    a_side = par[_P_ASIDE]
+    two_pi_rh = par[_P_TWO_PI_RH]
+    pump_on = par[_P_PUMP] != 0.0
+    inner_iter = max_iter if max_iter > 60 else 60
+    for i in range(n + 1):
+        wk[i, _W_MNEW] = m[i]
+    k = 0   # chambers with an open trigger (rows 0..k-1 of wk, indices in iw)
+    its = 0
+    for i in range(n):
+        vi = v_new[i]
+        vi = vi if vi > v_min else v_min
+        wk[i, _W_VN] = vi
+        gi = gaps[i]
+        la = leaks[i]
+        gl = cdl * la if la > 0.0 else 0.0
+        ci = vi / RT
+        mi = m[i + 1]
+        if gi > 0.0:
+            a = two_pi_rh * gi
+            iw[k] = i
+            wk[k, _W_C] = ci
+            wk[k, _W_M] = mi
+            wk[k, _W_GT] = cdt * (a if a < a_side else a_side)
+            wk[k, _W_GL] = gl
+            wk[k, _W_P0] = mi / ci
+            k += 1
+            continue
+        # closed trigger: the chamber sees the atmosphere only (leak, check valve)
+        p = mi / ci
+        if p == pa or (gl == 0.0 and (gv == 0.0 or p <= pa)):
+            continue  # no flow: the mass is kept, the pressure follows the volume
+        p, ml, _, _, _, _, it = _solve_chamber(ci, mi, h, 0.0, 0.0, gl, gv, pa, p, tol, inner_iter)
+        its = it if it > its else its
+        mm = mi + h * ml
+        wk[i + 1, _W_MNEW] = mm if mm > 0.0 else ci * p
+    # the line with the open chambers: scalar safeguarded Newton on p_L
+    c0 = vol[0] / RT
+    m0 = m[0]
+    pl = m0 / c0
+    shut = pa - par[_P_VACMAX]
+    if k == 0 and (not pump_on or pl <= shut * (1.0 + 1e-12)):
+        _commit(par, m, vol, mdot, wk, h, gauge)   # the line alone at (or below) shut-off
+        return its
+    lo = hi = pl
+    if pump_on and shut < lo:
+        lo = shut
+    for j in range(k):
+        p0 = wk[j, _W_P0]
+        a, b = (p0, pa) if p0 < pa else (pa, p0)
+        if a < lo:
+            lo = a
+        if b > hi:
+            hi = b
+    it = _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, _ARROWHEAD_ITER)
+    if it > 0:
+        _commit(par, m, vol, mdot, wk, h, gauge)
+        return it if it > its else its
+    for j in range(k):
+        wk[j, _W_P] = wk[j, _W_P0]
+    it = 0
+    s_mt = 0.0
+    mp = 0.0
+    for it in range(1, max_iter + 1):
+        s_mt = 0.0
+        ds = 0.0
         for j in range(k):
-            e = open_idx[j]
-            mm = e[2] + h * fs[j]
-            m_new[e[0] + 1] = mm if mm > 0.0 else e[1] * ps[j]
-        self._vol = [self._vol[0]] + list(self._v_new)
-        self._m = m_new
-        return True
+            r0, r1, r2, r3, r4, r5, r6 = _solve_chamber(wk[j, _W_C], wk[j, _W_M], h, pl, wk[j, _W_GT],
+                                                        wk[j, _W_GL], gv, pa, wk[j, _W_P], tol, inner_iter)
+            wk[j, _W_P] = r0
+            wk[j, _W_ML] = r1
+            wk[j, _W_MT] = r2
+            s_mt += r2
+            ds += r4 * (1.0 - h * r3 / r5)
+            its = r6 if r6 > its else its
+        mp, dmp = _pump_flow(par, pl)
+        G = c0 * pl - m0 - h * (s_mt - mp)
+        if G == 0.0:
+            break
+        dG = c0 - h * (ds - dmp)
+        if G > 0.0:
+            hi = pl
+        else:
+            lo = pl
+        d = G / dG
+        if (d if d > 0.0 else -d) <= tol * pl:
+            break
+        pn = pl - d
+        if not (lo < pn < hi):
+            pn = 0.5 * (lo + hi)
+        pl = pn
+    if not (math.isfinite(pl) and pl > 0.0):
+        return -1
+    mm = m0 + h * (s_mt - mp)
+    wk[0, _W_MNEW] = mm if mm > 0.0 else c0 * pl
+    for j in range(k):
+        mm = wk[j, _W_M] + h * (wk[j, _W_ML] - wk[j, _W_MT])
+        wk[iw[j] + 1, _W_MNEW] = mm if mm > 0.0 else wk[j, _W_C] * wk[j, _W_P]
+    _commit(par, m, vol, mdot, wk, h, gauge)
+    return it if it > its else its
 
 
+@njit
+def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter):
+    """Fast path of the coupled step: plain Newton on the line and the ``k`` open chambers
+    together (arrow-head Jacobian, O(k) per iteration).
+
+    Accepted only if it converges within ``max_iter`` iterations with every iterate inside the
+    maximum-principle bracket ``[lo, hi]`` [Pa]; otherwise 0 is returned and the new masses
+    (``wk[:, _W_MNEW]``) are untouched (the caller then runs the safeguarded nested
+    iteration). On success the new masses of the line and the open chambers are set from the
+    flows of the last evaluation and the iteration count (>= 1) is returned. The start value
+    is the predictor ``(m + h mdot) / c`` (the gas masses extrapolated with the previous step's
+    mass flows ``mdot``: exact for steady flows; the implicit step itself does not depend on
+    it), clipped to the bracket.
+    """
+    pa = par[_P_PA]
+    pump_on = par[_P_PUMP] != 0.0
+    q0 = par[_P_QFREE]
+    vmax = par[_P_VACMAX]
+    RT = par[_P_RT]
+    for j in range(k):
+        x = (wk[j, _W_M] + h * mdot[iw[j] + 1]) / wk[j, _W_C]
+        wk[j, _W_P] = lo if x < lo else (hi if x > hi else x)
+    x = (m0 + h * mdot[0]) / c0
+    pl = lo if x < lo else (hi if x > hi else x)
+    f0 = 0.0
+    it = 0
+    converged = False
+    for it in range(1, max_iter + 1):
+        f0 = 0.0
+        jll = 0.0
+        r0_acc = 0.0
+        s0_acc = 0.0
+        for j in range(k):
+            ci = wk[j, _W_C]
+            gl = wk[j, _W_GL]
+            pc = wk[j, _W_P]
+            mt, tu, td = _orifice_scalar(pc, pl, wk[j, _W_GT])
+            ml, _, ld = _orifice_scalar(pa, pc, gv if (pc > pa and gv > gl) else gl)
+            f0 += mt
+            jll += td
+            fj = ml - mt
+            wk[j, _W_F] = fj
+            aj = ci - h * (ld - tu)
+            rj = ci * pc - wk[j, _W_M] - h * fj
+            ej = h * td
+            wk[j, _W_A] = aj
+            wk[j, _W_R] = rj
+            wk[j, _W_E] = ej
+            s0_acc -= h * tu * ej / aj
+            r0_acc -= h * tu * rj / aj
+        if pump_on:
+            frac = 1.0 - (pa - pl) / vmax
+            if frac > 0.0:
+                if frac >= 1.0:
+                    q, dq = q0, 0.0
+                else:
+                    q, dq = q0 * frac, q0 / vmax
+                f0 -= pl * q / RT
+                jll -= (q + pl * dq) / RT
+        dp0 = (c0 * pl - m0 - h * f0 - r0_acc) / (c0 - h * jll - s0_acc)
+        err = (dp0 if dp0 > 0.0 else -dp0) / pl
+        for j in range(k):
+            d = (wk[j, _W_R] - wk[j, _W_E] * dp0) / wk[j, _W_A]
+            wk[j, _W_R] = d
+            e = (d if d > 0.0 else -d) / wk[j, _W_P]
+            if e > err:
+                err = e
+        if err < tol:
+            converged = True
+            break
+        pl -= dp0
+        if not (lo <= pl <= hi):
+            return 0
+        for j in range(k):
+            x = wk[j, _W_P] - wk[j, _W_R]
+            if not (lo <= x <= hi):
+                return 0
+            wk[j, _W_P] = x
+    if not converged:
+        return 0
+    mm = m0 + h * f0
+    wk[0, _W_MNEW] = mm if mm > 0.0 else c0 * pl
+    for j in range(k):
+        mm = wk[j, _W_M] + h * wk[j, _W_F]
+        wk[iw[j] + 1, _W_MNEW] = mm if mm > 0.0 else wk[j, _W_C] * wk[j, _W_P]
+    return it
+
+
+@njit
 def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter):
     """Chamber pressure of one backward-Euler step for a given line pressure ``pl``.
 
@@ -714,7 +895,6 @@ def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter):
     Returns ``(p, mdot_leak, mdot_trig, d mdot_trig/d p, d mdot_trig/d pl, dF/dp, iterations)``
     evaluated at the returned ``p``.
     """
-    orf = _orifice_scalar
     lo = hi = mi / ci
     if pa < lo:
         lo = pa
@@ -727,13 +907,14 @@ def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter):
             hi = pl
     if not (lo <= p <= hi):
         p = 0.5 * (lo + hi)
-    mt = tu = td = 0.0
+    ml = mt = tu = td = 0.0
+    dF = ci
     it = 0
     for it in range(1, max_iter + 1):
         g = gv if (p > pa and gv > gl) else gl
-        ml, _, ld = orf(pa, p, g)
+        ml, _, ld = _orifice_scalar(pa, p, g)
         if gt > 0.0:
-            mt, tu, td = orf(p, pl, gt)
+            mt, tu, td = _orifice_scalar(p, pl, gt)
         F = ci * p - mi - h * (ml - mt)
         dF = ci - h * ld + h * tu
         if F == 0.0:

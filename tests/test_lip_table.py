@@ -57,6 +57,20 @@ def test_table_is_the_ancf_pressure_share(ancf):
         assert 40e3 * w * _interp(d, ell, 1e-3 * dm) == pytest.approx(full, rel=0.08), dm
 
 
+def test_table_is_the_ancf_chamber_volume_under_vacuum(ancf):
+    """Validation: the chamber volume ratio V(depth, 40 kPa) / V(depth, 0) is the ANCF lips'
+    within 2 % (a running minimum over the vacuum levels is the only processing)."""
+    depths, f0, f40 = ancf
+    d, _, _, dp, _, vr = lip_table()
+    k = dp.index(40e3)
+    for i, dm in enumerate(depths):
+        assert _interp(d, vr[k], 1e-3 * dm) == pytest.approx(f40["volume"][i] / f0["volume"][i], rel=0.02), dm
+    # at 40 kPa the vacuum takes about 40 % of the chamber over the first 2 mm of compression
+    # (measured 0.58 / 0.56 / 0.58 at 0.5 / 1 / 2 mm), less as the holder bottoms out
+    assert all(0.5 < _interp(d, vr[k], 1e-3 * dm) < 0.65 for dm in (0.5, 1.0, 2.0))
+    assert _interp(d, vr[k], 5e-3) > 0.85
+
+
 def test_broken_table_is_refused(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('depth_m = [0.0, 0.002, 0.001]\nforce_N = [0.0, 0.1, 0.2]\npressure_length_m = [0.003, 0.004, 0.005]\n')
@@ -66,4 +80,9 @@ def test_broken_table_is_refused(tmp_path):
     missing.write_text('depth_m = [0.0, 0.001]\n')
     with pytest.raises(CupmechInputError, match="needs numeric arrays"):
         lip_table(str(missing))
+    rising = tmp_path / "rising.toml"
+    rising.write_text('depth_m = [0.0, 0.001]\nforce_N = [0.0, 0.1]\npressure_length_m = [0.003, 0.004]\n'
+                      'reach_dp_Pa = [0.0, 1e4]\nreach_m = [0.0, 0.001]\nvolume_ratio = [[1, 1], [0.8, 1.2]]\n')
+    with pytest.raises(CupmechInputError, match="volume_ratio"):
+        lip_table(str(rising))
     assert math.isfinite(lip_table()[1][-1])

@@ -52,7 +52,14 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
   frictionless), shared with the full model.
 
 The chamber is the truncated cone between the holder root plane and the surface plus the
-trigger-cup interior. Its opening: a lip edge whose face (undeformed, or steepened by the
+trigger-cup interior. Under its own vacuum it gives way (``model.reduced_lip.chamber_volume =
+"vacuum_table"``): the atmosphere bends the skirt into the chamber, so its volume is the cone's
+times the ANCF lips' ratio ``V(d, dp) / V(d, 0)`` at the cup's axial compression ``d`` (lip table
+``volume_ratio``; e.g. 0.58 at 1 mm and 40 kPa). The ratio is handed to the pneumatic network
+as a pressure-dependent volume and solved implicitly there
+(:meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`); without it (``"cone"``,
+impact-0.4) a sealed chamber that springs back from its compression ends 15-20 kPa more
+evacuated than the full model's. Its opening: a lip edge whose face (undeformed, or steepened by the
 vacuum) stays more than ``roughness_gap`` above the surface leaves a leak; the leak area is
 ``pi R_tip (g_+ + g_-)`` (a linearly varying gap around the mouth, mean gap g/2 over the
 circumference).
@@ -159,6 +166,7 @@ class CupConstants:
     tab_l: tuple = ()
     tab_dp: tuple = ()
     tab_e: tuple = ()
+    tab_vr: tuple = ()
     stop_depth: float = 1.0e-3
     k_stop: float = 0.0
     c_stop: float = 0.0
@@ -224,6 +232,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         w_p=w, b_min=-a0,
         tab_d=tab[0] if tab else (), tab_n=tab[1] if tab else (), tab_l=tab[2] if tab else (),
         tab_dp=tab[3] if tab else (), tab_e=tab[4] if tab else (),
+        tab_vr=tab[5] if (tab and rl.chamber_volume == "vacuum_table") else (),
     )
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
     from dataclasses import replace
@@ -275,12 +284,24 @@ def _lip_table_cached(path: str, mtime: float):
     e = tuple(float(x) for x in raw.get("reach_m", ()))
     if len(dp) != len(e) or (dp and (len(dp) < 2 or dp[0] != 0.0 or any(b <= a for a, b in zip(dp, dp[1:])))):
         raise CupmechInputError(f"{path}: reach_dp_Pa must start at 0 and increase, reach_m of the same length")
-    return d, n, ell, dp, e
+    # optional: chamber volume under the vacuum over the volume without [1], rows reach_dp_Pa x
+    # columns depth_m
+    try:
+        vr = tuple(tuple(float(x) for x in row) for row in raw.get("volume_ratio", ()))
+    except (TypeError, ValueError):
+        raise CupmechInputError(f"{path}: volume_ratio must be a numeric array of arrays") from None
+    if vr and (len(vr) != len(dp) or any(len(row) != len(d) for row in vr) or any(x != 1.0 for x in vr[0])
+               or any(not 0.0 < x <= 1.0 for r in vr for x in r)
+               or any(b > a for r0, r1 in zip(vr, vr[1:]) for a, b in zip(r0, r1))):
+        raise CupmechInputError(f"{path}: volume_ratio needs one row of len(depth_m) values in (0, 1] per reach_dp_Pa, "
+                                "1 at 0 Pa, not increasing with the vacuum")
+    return d, n, ell, dp, e, vr
 
 
 def lip_table(name: str = "reduced_lip_table.toml"):
-    """``(depth [m], force [N], pressure length [m], vacuum [Pa], free reach [m])`` tuples of
-    the reduced lip's edge law (the last two empty when the file has no reach table): the
+    """``(depth [m], force [N], pressure length [m], vacuum [Pa], free reach [m], volume ratio
+    [1])`` tuples of the reduced lip's edge law (the last three empty when the file has no
+    reach table; the volume ratio is one tuple per vacuum level, over the depths): the
     ANCF lip's static characteristic, a model parameter fitted to the full model (file in
     ``data/`` unless ``name`` is a path, written by ``python -m cupmech.model.lipfit --write``)."""
     from cupmech.design.loader import data_dir
@@ -320,27 +341,30 @@ _C_R_TIP, _C_R0, _C_H_L, _C_ALPHA0, _C_L, _C_RHO, _C_K_B, _C_K_H = 0, 1, 2, 3, 4
 _C_SIN_A0, _C_COS_A0, _C_B_MIN, _C_B_MAX, _C_TIP_OFF, _C_RECESS, _C_T_LIP, _C_V_DEAD = 8, 9, 10, 11, 12, 13, 14, 15
 _C_W_P, _C_C_LIP, _C_K_RIM, _C_C_RIM, _C_K_STOP, _C_C_STOP, _C_STOP_D = 16, 17, 18, 19, 20, 21, 22
 _C_K_TRIG, _C_C_TRIG, _C_EQ_RH, _C_EQ_RS, _C_EQ_K, _C_EQ_R_, _C_EQ_r, _C_EQ_HC = 23, 24, 25, 26, 27, 28, 29, 30
-_C_MOUTH, _C_HAS_TD, _C_HAS_TDP = 31, 32, 33
-_N_C = 34
+_C_MOUTH, _C_HAS_TD, _C_HAS_TDP, _C_HAS_TDV = 31, 32, 33, 34
+_N_C = 35
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
 #: flags; seal; trigger force and gap; normal force; tilt; tip positions; vacuum; edge forces;
-#: the ANCF lip read-out of the full model (flag, gaps, volume, force); the mouth centre
+#: the ANCF lip read-out of the full model (flag, gaps, volume, force); the mouth centre; the
+#: compression of the lip along the axis (rest face to surface, the volume table's depth)
 S_LIP_A0, S_LIP_ON0, S_LIP_A1, S_LIP_ON1, S_TRIG_A, S_TRIG_ON = 0, 1, 2, 3, 4, 5
 S_RIM_A0, S_RIM_ON0, S_RIM_A1, S_RIM_ON1, S_VOLUME, S_GAP0, S_GAP1 = 6, 7, 8, 9, 10, 11, 12
 S_EDGE0, S_EDGE1, S_SEALED, S_F_TRIG, S_DELTA, S_F_NORMAL, S_TILT = 13, 14, 15, 16, 17, 18, 19
 S_TIPX0, S_TIPX1, S_DP, S_FN_EDGE0, S_FN_EDGE1 = 20, 21, 22, 23, 24
 S_EXT, S_EXT_GAP0, S_EXT_GAP1, S_EXT_VOLUME, S_EXT_FN, S_CX, S_CY = 25, 26, 27, 28, 29, 30, 31
-N_STATE = 32
+S_DEPTH = 32
+N_STATE = 33
 
 
 def pack_constants(c: CupConstants):
     """``(cst, tab_d, tab_p)``: the constants of ``c`` as the kernels' float64 arrays.
 
     ``tab_d`` is ``(3, n)``: depth [m], force [N], pressure length [m]; ``tab_p`` is ``(2, m)``:
-    vacuum [Pa], free reach [m] (``n``/``m`` = 0 without the tables; at least one column is kept
-    so that the arrays are never empty)."""
+    vacuum [Pa], free reach [m], and with the chamber's vacuum volume table ``(2 + n, m)``: row
+    ``2 + k`` the volume ratio [1] at ``depth[k]`` over the vacuum levels (``n``/``m`` = 0
+    without the tables; at least one column is kept so that the arrays are never empty)."""
     import numpy as np
 
     r_h, r_s, k, R, r, h_c = c.eq1
@@ -355,8 +379,12 @@ def pack_constants(c: CupConstants):
     v[_C_MOUTH] = c.mouth_area
     v[_C_HAS_TD] = 1.0 if c.tab_d else 0.0
     v[_C_HAS_TDP] = 1.0 if c.tab_dp else 0.0
+    v[_C_HAS_TDV] = 1.0 if c.tab_vr else 0.0
     td = np.array([c.tab_d, c.tab_n, c.tab_l], dtype=np.float64) if c.tab_d else np.zeros((3, 1))
     tp = np.array([c.tab_dp, c.tab_e], dtype=np.float64) if c.tab_dp else np.zeros((2, 1))
+    if c.tab_vr:
+        # rows 2.. of tab_p: the chamber volume ratio at depth_m[k] over the vacuum levels
+        tp = np.vstack([tp, np.array(c.tab_vr, dtype=np.float64).T])
     return np.array(v, dtype=np.float64), td, tp
 
 
@@ -559,6 +587,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     elif hc < 0.0:
         hc = 0.0
     s[S_VOLUME] = _cone_volume(cst, hc) + cst[_C_V_DEAD]
+    s[S_DEPTH] = h_l - hc + cst[_C_TIP_OFF]
     s[S_TILT] = math.atan2(nx, -ny)
     tl = cst[_C_T_LIP]
     rho = cst[_C_RHO]
@@ -869,15 +898,19 @@ N_PARAM = 12
 
 
 @njit
-def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks):
+def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
     """The cup contacts of one impact step (the reduced model's pre-step, kernel).
 
     Updates the body rows ``B`` from the ODE2 coordinates ``q`` and velocities ``v`` (reference
     coordinates added), evaluates every cup of ``G``/``S`` whose mouth centre is within reach
     (``prm[P_REACH]``, under a vacuum ``prm[P_REACH_VAC]``) with :func:`evaluate_cup`'s kernel,
     accumulates the contact loads on the bodies (``B_FX``, ``B_FY``, ``B_M``, reset here) and
-    fills the pneumatic inputs ``vols``, ``gaps``, ``leaks``. With ``prm[P_WITH_LIPS] = 0``
-    (full model) the lips are read from each row's ANCF read-out (``S_EXT*``).
+    fills the pneumatic inputs ``vols``, ``gaps``, ``leaks`` and, with the lip table's chamber
+    volume under vacuum, each chamber's compliance row ``dvol[j]`` (the volume ratio [1] over
+    the table's vacuum levels at the cup's compression ``S_DEPTH``; see
+    :meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`). With
+    ``prm[P_WITH_LIPS] = 0`` (full model) the lips are read from each row's ANCF read-out
+    (``S_EXT*``).
 
     Returns ``(status, fn_tot, any_edge)``: status 1 when a body state is not finite (nothing
     else is evaluated), else 0; the total normal contact force [N]; whether a lip edge is on
@@ -954,7 +987,22 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks):
         vols[j] = s[S_VOLUME]
         gaps[j] = s[S_DELTA]
         leaks[j] = _leak_area(cst, s, rough)
+        if with_lips and cst[_C_HAS_TDV] != 0.0:
+            _vacuum_volume_row(tab_d[0], tab_p, s[S_DEPTH], dvol[j])
     return 0, fn_tot, any_edge
+
+
+@njit
+def _vacuum_volume_row(depths, tab_p, d, out):
+    """The chamber volume ratio [1] under each tabulated vacuum level (``tab_p`` rows 2..) at
+    the compression ``d`` [m], clipped to the table's depths."""
+    n = depths.shape[0]
+    if d < depths[0]:
+        d = depths[0]
+    elif d > depths[n - 1]:
+        d = depths[n - 1]
+    for m in range(out.shape[0]):
+        out[m] = _interp(depths, tab_p[2:, m], d)
 
 
 @njit

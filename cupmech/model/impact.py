@@ -313,6 +313,13 @@ class ImpactModel:
         prm[_cup.P_REACH], prm[_cup.P_REACH_VAC], prm[_cup.P_REST_V] = self._reach, self._reach_vac, self._rest_volume
         prm[_cup.P_WITH_LIPS] = 1.0 if self._with_lips else 0.0
         prm[_cup.P_K_AIR], prm[_cup.P_C_AIR], prm[_cup.P_OUT_REACH] = self._k_air, self._c_air, self._outline_reach
+        # chamber compliance: each chamber's volume under its vacuum relative to the cone (lip
+        # table), rows refreshed by the kernel every step from the cups' compression
+        if self._with_lips and self.cc.tab_vr:
+            self._dvol = np.ones((n, self._tab_p.shape[1]))
+            self.pneu.set_compliance(self._tab_p[0], self._dvol)
+        else:
+            self._dvol = np.zeros((n, 1))
         self._outline = np.array(self.outline, dtype=np.float64).reshape(-1, 2)
         self._O = np.zeros((len(self.outline), 2))      # outline contacts' (anchor, active)
         self._prev_sealed = set()
@@ -383,7 +390,7 @@ class ImpactModel:
         B = self._B
         status, fn_tot, any_edge = _cup.cups_step(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), B, self._G,
                                                   self._S, self._cst, self._tab_d, self._tab_p, self._prm,
-                                                  self._vols, self._gaps, self._leaks)
+                                                  self._vols, self._gaps, self._leaks, self._dvol)
         if status:
             rec.diverged = True
             rec.diverged_reason = "non-finite state"

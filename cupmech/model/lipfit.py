@@ -67,7 +67,8 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
                       lip_elements: int | None = 4, speed: float = 0.02, model=None, cup=None, surface=None):
     """ANCF lips (:func:`cupmech.model.lip.add_ancf_lip`, active-set contact as in the impact)
     of a fixed cup pressed by the tilted surface; returns ``{"depth_mm", "N+", "N-", "gap+",
-    "gap-"}`` (lists, N and m)."""
+    "gap-", "volume"}`` (lists, N, m and m^3; ``volume`` is the lips' chamber volume,
+    :meth:`cupmech.model.lip.LipHandle.chamber_volume` of both sides)."""
     import numpy as np
 
     from cupmech.model import _exu
@@ -93,13 +94,14 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
     mbs.Assemble()
     ss = _exu.dynamic_settings(model, end_time=0.01)
     ss.timeIntegration.discontinuous.iterationTolerance = 0.5
-    out = {"depth_mm": list(depths_mm), "N+": [], "N-": [], "gap+": [], "gap-": []}
+    out = {"depth_mm": list(depths_mm), "N+": [], "N-": [], "gap+": [], "gap-": [], "volume": []}
     t0 = 0.0
     # each value is the median of five samples 0.05 mm apart around the depth: the contact
     # points of the discretised lip switch one by one, which makes a single sample jump
     for d in depths_mm:
         fs = {"+": [], "-": []}
         gs = {"+": [], "-": []}
+        vs = []
         for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
             t1 = (1e-3 * max(d + dd, 0.0) + 1e-4) / speed
             if t1 > t0:
@@ -110,9 +112,11 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
             for h, key in zip(hs, ("+", "-")):
                 fs[key].append(float(h.normal_force(mbs)))
                 gs[key].append(max(float(h.seal_gap(mbs)), 0.0))
+            vs.append(sum(float(h.chamber_volume(mbs)) for h in hs))
         for key in ("+", "-"):
             out["N" + key].append(float(np.median(fs[key])))
             out["gap" + key].append(float(np.median(gs[key])))
+        out["volume"].append(float(np.median(vs)))
     return out
 
 
@@ -188,8 +192,9 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     # depth 0: the force vanishes, the pressure length extrapolates the first two points
     l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
     rdp, reach = free_reach_from_full(lip_elements)
+    vr = vacuum_volume_from_full(lip_elements, [0.0] + d, rdp, v0=f0["volume"])
     return {"depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
-            "reach_dp_Pa": rdp, "reach_m": reach,
+            "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
 
@@ -234,6 +239,30 @@ def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03
     return list(dps), out
 
 
+def vacuum_volume_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=REACH_DP, v0=None):
+    """The chamber volume of a pressed cup under vacuum, relative to the same cup without:
+    ``V(d, dp) / V(d, 0)`` of the ANCF lips (both sides,
+    :meth:`cupmech.model.lip.LipHandle.chamber_volume`) of an aligned cup pressed to the depth
+    ``d`` with the vacuum ``dp`` on the lips (the atmosphere bends the skirt into the chamber).
+    One row per ``dps`` (the first, 0 Pa, is 1), one column per depth; depth 0 takes the first
+    pressed depth's value (a touching lip). The rows are made non-increasing in ``dp`` (a
+    running minimum removes the discretised contact's jitter). ``v0`` are the volumes without
+    vacuum at the depths > 0 (measured here when not given)."""
+    d = [x for x in depths_mm if x > 0.0]
+    if v0 is None:
+        v0 = full_lip_response(0.0, 0.0, d, lip_elements=lip_elements)["volume"]
+    rows, prev = [], [1.0] * len(d)
+    for dp in dps:
+        if dp <= 0.0:
+            row = [1.0] * len(d)
+        else:
+            v = full_lip_response(0.0, dp, d, lip_elements=lip_elements)["volume"]
+            row = [min(a / b, 1.0, p) for a, b, p in zip(v, v0, prev)]
+        prev = row
+        rows.append(([row[0]] if len(d) < len(depths_mm) else []) + row)
+    return rows
+
+
 def write_table(tab: dict, path) -> None:
     """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
     from pathlib import Path
@@ -257,7 +286,10 @@ def write_table(tab: dict, path) -> None:
              f"pressure_length_m = {arr(tab['pressure_length_m'])}",
              "# free axial reach of an unsupported lip edge under the vacuum (pressure ramped quasi-statically)",
              f"reach_dp_Pa = {arr(tab['reach_dp_Pa'])}",
-             f"reach_m = {arr(tab['reach_m'])}", ""]
+             f"reach_m = {arr(tab['reach_m'])}",
+             "# chamber volume of a pressed cup under the vacuum relative to the same cup without, V(depth, dp) / V(depth, 0):",
+             "# one row per reach_dp_Pa, one column per depth_m (the skirt bends into the chamber; ANCF lips of an aligned cup)",
+             "volume_ratio = [" + ", ".join(arr(r) for r in tab["volume_ratio"]) + "]", ""]
     Path(path).write_text("\n".join(lines))
 
 

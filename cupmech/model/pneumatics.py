@@ -220,7 +220,8 @@ _W_ML = 10          #: nested: leak flow of the last evaluation [kg/s]
 _W_MT = 11          #: nested: trigger flow of the last evaluation [kg/s]
 _W_MNEW = 12
 _W_VN = 13
-_N_WK = 14
+_W_CMIN = 14        #: capacity under the largest tabulated vacuum (chamber compliance) [kg/Pa]
+_N_WK = 15
 
 _ARROWHEAD_ITER = 8  #: iterations of the arrow-head fast path before the safeguarded fallback
 
@@ -347,6 +348,9 @@ class PneumaticNetwork:
         self._wk = np.zeros((n + 1, _N_WK))           # kernel work arrays (see _W_*)
         self._iw = np.zeros(n, dtype=np.int64)
         self._gauge = np.zeros(n)                      # chamber gauges of the last step [Pa]
+        # chamber compliance (set_compliance): vacuum grid [Pa] and volume change [m^3] per chamber
+        self._dpg = np.zeros(1)
+        self._dv = np.zeros((n, 1))
         self.time = 0.0
         self.last_iterations = 0
 
@@ -585,13 +589,40 @@ class PneumaticNetwork:
         self.time += dt
         return self._gauge.tolist()
 
+    def set_compliance(self, dp_grid, volume_ratio) -> None:
+        """Chamber volumes that follow the chamber's own vacuum (a compliant lip).
+
+        The chamber volume in the step is ``V(p) = V_given r_i(p_a - p)`` for ``p < p_a``
+        (``V_given`` the volume passed to :meth:`advance`), the ratio ``r_i`` piecewise linear
+        over ``dp_grid`` [Pa] (increasing, starting at 0) with the values ``volume_ratio[i]``
+        [1] (in (0, 1], 1 at 0 Pa, not increasing), constant beyond the last level. The step
+        stays implicit: it solves ``V(p) p / (R T) = m + h (inflow)``, whose left side still
+        increases strictly with ``p``. ``volume_ratio`` is used by reference: the caller may
+        update it in place before each step (the impact model does, from each cup's
+        compression). ``set_compliance(None, None)`` switches it off.
+        """
+        if dp_grid is None:
+            self._dpg = np.zeros(1)
+            self._dv = np.zeros((self.n, 1))
+            return
+        g = np.asarray(dp_grid, dtype=np.float64)
+        r = volume_ratio
+        if not (isinstance(r, np.ndarray) and r.dtype == np.float64 and r.ndim == 2):
+            raise CupmechInputError("volume_ratio: must be a 2-D float64 array (used by reference)")
+        if g.ndim != 1 or g.shape[0] < 2 or g[0] != 0.0 or np.any(np.diff(g) <= 0.0):
+            raise CupmechInputError("dp_grid: must start at 0 Pa and increase (>= 2 levels)")
+        if r.shape != (self.n, g.shape[0]):
+            raise CupmechInputError(f"volume_ratio: must have the shape ({self.n}, {g.shape[0]})")
+        self._dpg, self._dv = g, r
+
     def _implicit_euler(self, h, v_new, gaps, leaks, tol, max_iter, v_min):
         """One backward-Euler step of ``h`` [s] to the end-of-step chamber volumes ``v_new``
         [m^3] (1-D float64 arrays of >= n values, as ``gaps`` [m] and ``leaks`` [m^2]; volumes
         floored at ``v_min``): one call of :func:`_step_kernel`, which updates ``_m``, ``_vol``,
         ``_mdot`` and ``_gauge`` in place (nothing is changed if it fails)."""
         it = _step_kernel(self._par, self._m, self._vol, self._mdot, v_new, gaps, leaks, float(h),
-                          float(tol), int(max_iter), float(v_min), self._wk, self._iw, self._gauge)
+                          float(tol), int(max_iter), float(v_min), self._wk, self._iw, self._gauge,
+                          self._dpg, self._dv)
         if it < 0:
             if it == -2:
                 raise CupmechInputError(f"volumes/gaps/leak_areas: need {self.n} values each")
@@ -600,6 +631,34 @@ class PneumaticNetwork:
 
 
 # ================================================================================ step kernels
+@njit
+def _capacity(ci, p, pa, dpg, dvr, RT):
+    """Capacity ``c(p) = V(p) / (R T)`` [kg/Pa] of a chamber with the geometric capacity ``ci``
+    and the volume-ratio row ``dvr`` over ``dpg`` (:meth:`PneumaticNetwork.set_compliance`),
+    and ``dc/dp``; ``(ci, 0)`` without compliance (``dpg`` of length 1) or at/above ambient.
+    Rows that are all zero (a cup out of reach) count as ratio 1."""
+    m_ = dpg.shape[0]
+    dp = pa - p
+    if m_ < 2 or dp <= 0.0 or dvr[0] == 0.0:
+        return ci, 0.0
+    if dp >= dpg[m_ - 1]:
+        return ci * dvr[m_ - 1], 0.0
+    k = 0
+    while dpg[k + 1] <= dp:
+        k += 1
+    sl = (dvr[k + 1] - dvr[k]) / (dpg[k + 1] - dpg[k])
+    return ci * (dvr[k] + sl * (dp - dpg[k])), -ci * sl
+
+
+@njit
+def _capacity_min(ci, dpg, dvr, RT):
+    """The smallest capacity of :func:`_capacity` (under the largest tabulated vacuum)."""
+    m_ = dpg.shape[0]
+    if m_ < 2 or dvr[0] == 0.0:
+        return ci
+    return ci * dvr[m_ - 1]
+
+
 @njit
 def _pump_flow(par, pl):
     """Pump mass outflow [kg/s] at line pressure ``pl`` [Pa] and its derivative [kg/(s Pa)]."""
@@ -636,7 +695,7 @@ def _commit(par, m, vol, mdot, wk, h, gauge):
 
 
 @njit
-def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min, wk, iw, gauge):
+def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min, wk, iw, gauge, dpg, dv):
     """One backward-Euler step of the masses (safeguarded scalar Newton), in place.
 
     With ``c = V_new / (R T)`` the step solves, for the chambers and the line,
@@ -677,6 +736,10 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
         Work arrays (``_W_*``).
     gauge : ndarray (n,)
         Out: chamber gauge pressures [Pa] at the end of the step.
+    dpg, dv : ndarray (m,), (n, m)
+        Chamber compliance (:meth:`PneumaticNetwork.set_compliance`; ``m = 1``: none): the
+        capacities ``c_i`` above become ``c_i(p_i)`` (:func:`_capacity`), the brackets reach up
+        to the old mass over the smallest capacity, and the end-of-step volume is ``V(p_i)``.
 
     Returns
     -------
@@ -697,6 +760,7 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
     two_pi_rh = par[_P_TWO_PI_RH]
     pump_on = par[_P_PUMP] != 0.0
     inner_iter = max_iter if max_iter > 60 else 60
+    comp = dpg.shape[0] > 1
     for i in range(n + 1):
         wk[i, _W_MNEW] = m[i]
     k = 0   # chambers with an open trigger (rows 0..k-1 of wk, indices in iw)
@@ -718,16 +782,19 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
             wk[k, _W_GT] = cdt * (a if a < a_side else a_side)
             wk[k, _W_GL] = gl
             wk[k, _W_P0] = mi / ci
+            wk[k, _W_CMIN] = _capacity_min(ci, dpg, dv[i], RT) if comp else ci
             k += 1
             continue
         # closed trigger: the chamber sees the atmosphere only (leak, check valve)
         p = mi / ci
-        if p == pa or (gl == 0.0 and (gv == 0.0 or p <= pa)):
+        if p == pa or (gl == 0.0 and (gv == 0.0 or p <= pa) and not comp):
             continue  # no flow: the mass is kept, the pressure follows the volume
-        p, ml, _, _, _, _, it = _solve_chamber(ci, mi, h, 0.0, 0.0, gl, gv, pa, p, tol, inner_iter)
+        p, ml, _, _, _, _, it = _solve_chamber(ci, mi, h, 0.0, 0.0, gl, gv, pa, p, tol, inner_iter, dpg, dv[i], RT)
         its = it if it > its else its
         mm = mi + h * ml
         wk[i + 1, _W_MNEW] = mm if mm > 0.0 else ci * p
+        if comp:
+            wk[i, _W_VN] = _capacity(ci, p, pa, dpg, dv[i], RT)[0] * RT
     # the line with the open chambers: scalar safeguarded Newton on p_L
     c0 = vol[0] / RT
     m0 = m[0]
@@ -746,8 +813,14 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
             lo = a
         if b > hi:
             hi = b
-    it = _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, _ARROWHEAD_ITER)
+        if comp:
+            b = wk[j, _W_M] / wk[j, _W_CMIN]
+            if b > hi:
+                hi = b
+    it = _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, _ARROWHEAD_ITER, dpg, dv)
     if it > 0:
+        if comp:
+            _open_volumes(par, k, iw, wk, dpg, dv)
         _commit(par, m, vol, mdot, wk, h, gauge)
         return it if it > its else its
     for j in range(k):
@@ -760,7 +833,8 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
         ds = 0.0
         for j in range(k):
             r0, r1, r2, r3, r4, r5, r6 = _solve_chamber(wk[j, _W_C], wk[j, _W_M], h, pl, wk[j, _W_GT],
-                                                        wk[j, _W_GL], gv, pa, wk[j, _W_P], tol, inner_iter)
+                                                        wk[j, _W_GL], gv, pa, wk[j, _W_P], tol, inner_iter,
+                                                        dpg, dv[iw[j]], RT)
             wk[j, _W_P] = r0
             wk[j, _W_ML] = r1
             wk[j, _W_MT] = r2
@@ -790,12 +864,24 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
     for j in range(k):
         mm = wk[j, _W_M] + h * (wk[j, _W_ML] - wk[j, _W_MT])
         wk[iw[j] + 1, _W_MNEW] = mm if mm > 0.0 else wk[j, _W_C] * wk[j, _W_P]
+    if comp:
+        _open_volumes(par, k, iw, wk, dpg, dv)
     _commit(par, m, vol, mdot, wk, h, gauge)
     return it if it > its else its
 
 
 @njit
-def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter):
+def _open_volumes(par, k, iw, wk, dpg, dv):
+    """End-of-step volumes ``V(p)`` of the ``k`` open-trigger chambers of a compliant step."""
+    RT = par[_P_RT]
+    pa = par[_P_PA]
+    for j in range(k):
+        i = iw[j]
+        wk[i, _W_VN] = _capacity(wk[j, _W_C], wk[j, _W_P], pa, dpg, dv[i], RT)[0] * RT
+
+
+@njit
+def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, dpg, dv):
     """Fast path of the coupled step: plain Newton on the line and the ``k`` open chambers
     together (arrow-head Jacobian, O(k) per iteration).
 
@@ -806,9 +892,11 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter):
     flows of the last evaluation and the iteration count (>= 1) is returned. The start value
     is the predictor ``(m + h mdot) / c`` (the gas masses extrapolated with the previous step's
     mass flows ``mdot``: exact for steady flows; the implicit step itself does not depend on
-    it), clipped to the bracket.
+    it), clipped to the bracket. With a chamber compliance (``dpg``, ``dv``) the capacities
+    are ``c(p)`` (:func:`_capacity`).
     """
     pa = par[_P_PA]
+    comp = dpg.shape[0] > 1
     pump_on = par[_P_PUMP] != 0.0
     q0 = par[_P_QFREE]
     vmax = par[_P_VACMAX]
@@ -836,8 +924,13 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter):
             jll += td
             fj = ml - mt
             wk[j, _W_F] = fj
-            aj = ci - h * (ld - tu)
-            rj = ci * pc - wk[j, _W_M] - h * fj
+            if comp:
+                cj, dcj = _capacity(ci, pc, pa, dpg, dv[iw[j]], RT)
+                aj = cj + pc * dcj - h * (ld - tu)
+                rj = cj * pc - wk[j, _W_M] - h * fj
+            else:
+                aj = ci - h * (ld - tu)
+                rj = ci * pc - wk[j, _W_M] - h * fj
             ej = h * td
             wk[j, _W_A] = aj
             wk[j, _W_R] = rj
@@ -883,19 +976,23 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter):
 
 
 @njit
-def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter):
+def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter, dpg, dvr, RT):
     """Chamber pressure of one backward-Euler step for a given line pressure ``pl``.
 
     Solves ``F(p) = ci p - mi - h (mdot_leak(p) - mdot_trig(p, pl)) = 0`` (strictly
     increasing in ``p``) by Newton's method safeguarded by bisection of the bracket spanned by
     ``mi/ci``, ``pa`` and (trigger open, ``gt > 0``) ``pl``. ``gl``/``gt`` are the leak and
     trigger conductances ``Cd A / sqrt(R T)``; above ``pa`` the leak conductance is at least
-    ``gv`` (the lip check valve). ``p`` is the start value.
+    ``gv`` (the lip check valve). ``p`` is the start value. With a chamber compliance (row
+    ``dvr`` over ``dpg``, :func:`_capacity`; length 1: none) ``ci p`` becomes ``c(p) p`` and
+    the bracket reaches up to ``mi`` over the smallest capacity.
 
     Returns ``(p, mdot_leak, mdot_trig, d mdot_trig/d p, d mdot_trig/d pl, dF/dp, iterations)``
     evaluated at the returned ``p``.
     """
-    lo = hi = mi / ci
+    comp = dpg.shape[0] > 1
+    lo = mi / ci
+    hi = mi / _capacity_min(ci, dpg, dvr, RT) if comp else lo
     if pa < lo:
         lo = pa
     elif pa > hi:
@@ -910,13 +1007,19 @@ def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter):
     ml = mt = tu = td = 0.0
     dF = ci
     it = 0
+    f_prev = math.inf
     for it in range(1, max_iter + 1):
         g = gv if (p > pa and gv > gl) else gl
         ml, _, ld = _orifice_scalar(pa, p, g)
         if gt > 0.0:
             mt, tu, td = _orifice_scalar(p, pl, gt)
-        F = ci * p - mi - h * (ml - mt)
-        dF = ci - h * ld + h * tu
+        if comp:
+            c, dc = _capacity(ci, p, pa, dpg, dvr, RT)
+            F = c * p - mi - h * (ml - mt)
+            dF = c + p * dc - h * ld + h * tu
+        else:
+            F = ci * p - mi - h * (ml - mt)
+            dF = ci - h * ld + h * tu
         if F == 0.0:
             break
         if F > 0.0:
@@ -924,11 +1027,15 @@ def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter):
         else:
             lo = p
         d = F / dF
-        if (d if d > 0.0 else -d) <= tol * p:
+        if (d if d > 0.0 else -d) <= tol * p or hi - lo <= tol * p:
             break  # converged: the flows of this evaluation are the step's flows
         pn = p - d
-        if not (lo < pn < hi):
+        aF = F if F > 0.0 else -F
+        if not (lo < pn < hi) or aF > 0.5 * f_prev:
+            # out of the bracket, or too slow (Newton on the orifice's square root about a zero
+            # pressure drop jumps from side to side without converging): bisect
             pn = 0.5 * (lo + hi)
+        f_prev = aF
         p = pn
     return p, ml, mt, tu, td, dF, it
 

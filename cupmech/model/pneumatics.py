@@ -62,6 +62,15 @@ Lip check valve (option ``vent_area``)
     sealed cup compressed by the impact) lifts it, so above ambient the chamber vents through
     at least ``vent_area``. The leak flow stays continuous and monotone in ``p_i`` (only its
     slope changes at ``p_i = p_a``), so the Newton iteration keeps converging.
+
+Chamber compliance (option :meth:`PneumaticNetwork.set_compliance`)
+    A lip that gives way to the chamber's own vacuum makes the chamber volume a function of its
+    pressure, ``V_i(p_i) = V_i r_i(p_a - p_i)`` with a tabulated ratio ``r_i <= 1`` (the
+    reduced cup's, from the ANCF lips: :mod:`cupmech.model.cup`). It enters the implicit step
+    (``c_i p_i`` becomes ``c_i r_i(p_a - p_i) p_i``, still strictly increasing in ``p_i``), so
+    a soft chamber behind a stiff orifice stays consistent at the impact step (an explicit or
+    lagged volume, tried during impact-0.4, left the minimum pressure 21 % off the finest step
+    at 2e-4 s; implicit: 0.7 %, ``tests/test_impact_convergence.py``).
 """
 
 from __future__ import annotations

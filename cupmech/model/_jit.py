@@ -7,8 +7,10 @@ arrays and scalars, and compiled by Numba when it is installed (a core dependenc
 Numba, or with the environment variable ``CUPMECH_NO_JIT=1``, the very same functions run as
 Python: the results are the same, only slower (tests/test_jit.py checks both).
 
-Compiled code is cached on disk next to the sources (``cache=True``), so only the first process
-on a machine pays the compilation (a few seconds); later processes load it.
+Compiled code is cached on disk next to the sources (``cache=True``, ``__pycache__``), so only
+the first process on a machine pays the compilation (measured: 10 s before the first impact);
+later processes load it (< 1 s with the imports). Where the package directory is read-only, set
+``NUMBA_CACHE_DIR`` to a writable one, or every process compiles again.
 """
 
 from __future__ import annotations

@@ -146,12 +146,14 @@ def test_closed_form_chute_end_stop_restitution():
     """Slider spun into its end stop (airframe held): the stop is a penalty spring with the
     pad damping ratio zeta, c = 2 zeta sqrt(k J), so the rebound ratio is the linear
     spring-dashpot restitution exp(-zeta pi / sqrt(1 - zeta^2)) (0.62 at zeta = 0.15; the
-    soft return springs add < 3 %); before the fix the stops were perfectly elastic."""
+    return springs are made negligible, 1 N/m, so that the ratio is the stop's alone: the
+    calibrated 272.5 N/m would add 8 %); before the fix the stops were perfectly elastic."""
     exu = pytest.importorskip("exudyn")
     from cupmech.model.airframe import add_airframe
     from cupmech.model.gripper import add_gripper, slider_com_geometry
 
     g, q = cupmech.load_gripper("md_gripper.toml"), cupmech.load_quadrotor()
+    g = g.model_copy(update={"wheel": g.wheel.model_copy(update={"spring_stiffness": 1.0})})
     zeta = cupmech.load_model_params().contact.pad_damping_ratio
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()

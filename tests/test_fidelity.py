@@ -198,6 +198,42 @@ def test_full_conv_nominal_impact_no_step_reduction():
     assert all(math.isfinite(x) for x in m.mbs.systemData.GetODE2Coordinates())
 
 
+def test_full_chamber_is_based_on_its_new_lips_and_sealed_at_their_volume():
+    """Conv-Cups at the nominal condition: when a cup's ANCF lips are built (1.5 mm from the
+    surface, open to the atmosphere), its chamber is re-based to ambient pressure at the lips'
+    own volume, so no pressure jump rings the new lips (the step after a build, its gauge is
+    within 10 Pa of ambient; approaching, the air squeezed out of the narrowing gap raises it
+    by up to ~1.5 kPa); when it seals, the chamber holds the ANCF lips' volume, within -10/+25 %
+    of the reduced cone's rest chamber (2.83 cm^3; measured +13 %), not the third of it that
+    the read-out relative to the build-time volume gave in impact-0.5.0; pressed flat by the
+    impact it keeps at least the trigger cup's interior."""
+    from cupmech.model import cup as C
+
+    m, d = _full_model("conv_cups.toml")
+    seen = {"pre": [], "sealed": []}
+    orig = m._bookkeeping
+    known = set(m._vol_based)
+
+    def bk(mbs, t, fn_tot, f_air, gauge, any_edge):
+        for j in m._vol_based - known:
+            seen["pre"].append(abs(gauge[j]))
+            known.add(j)
+        for j, cu in enumerate(m.cups):
+            if m._S[j, C.S_SEALED]:
+                seen.setdefault(j, m._vols[j])        # at sealing
+                seen["sealed"].append(m._vols[j])
+        return orig(mbs, t, fn_tot, f_air, gauge, any_edge)
+
+    m._bookkeeping = bk
+    m.run()
+    assert seen["pre"] and max(seen["pre"]) < 10.0
+    assert seen["sealed"]
+    v_rest = m.cc.rest_volume()
+    first = [v for k, v in seen.items() if isinstance(k, int)]
+    assert len(first) == 2 and all(0.9 * v_rest < v < 1.25 * v_rest for v in first), first
+    assert min(seen["sealed"]) >= m.cc.v_dead
+
+
 # ----------------------------------------------------------------------------- agreement (slow)
 @pytest.mark.slow
 def test_agreement_reduced_reproduces_full_on_validation_subset():

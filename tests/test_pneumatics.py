@@ -218,6 +218,15 @@ def test_closed_form_compliant_sealed_chamber():
         net.set_compliance(grid, np.ones((2, 2)))
 
 
+def test_reset_chamber_rebases_one_chamber():
+    net = PneumaticNetwork(load_pneumatics(), 2, [2e-6, 3e-6], p_chambers0=[60e3, 70e3])
+    net.reset_chamber(1, 4e-6)
+    assert net.pressures[2] == pytest.approx(net.pa, rel=1e-12) and net.volumes[1] == 4e-6
+    assert net.pressures[1] == pytest.approx(60e3, rel=1e-12)
+    with pytest.raises(CupmechInputError, match="i: must be in 0..1"):
+        net.reset_chamber(2, 1e-6)
+
+
 def test_stiff_unsealed_tiny_chamber_is_stable():
     """A 0.1 cm^3 chamber open to the atmosphere through 20 mm^2 (an unsealed lip) and to the
     evacuated line through the full side opening, at h = 1e-4 s: time constant ~1e-6 s, so an

@@ -136,7 +136,7 @@ class FullImpactModel(ImpactModel):
                 body = self.air.body if mt.carrier < 0 else gh.body
                 self._mounts.append((body, mt))
         self.lips = [None] * len(self._mounts)
-        self._vol_offset = {}          # cup index -> ANCF rest chamber volume - reduced rest volume [m^3]
+        self._vol_based = set()        # cups whose chamber was re-based to their new lips' volume
         self.lip_builds = []          # (time [s], cup index) of every lip build
         self.step_reductions = 0
         self._pending = []
@@ -258,18 +258,20 @@ class FullImpactModel(ImpactModel):
             vol, gap, fn, _ = batch.readout(mbs, q, np.asarray(sd.GetODE2Coordinates_t()))
             vol, gap, fn = vol.tolist(), gap.tolist(), fn.tolist()
             v_dead = self.cc.v_dead
-            off = self._vol_offset
+            based = self._vol_based
             for k, j in enumerate(self._batch_cups):
                 # sides +1 / -1 of cup j are entries 2k, 2k+1
                 v = vol[2 * k] + vol[2 * k + 1] + v_dead
-                if j not in off:
-                    # first read-out of freshly built (undeformed) lips: the ANCF section's
-                    # chamber and the reduced cone differ by ~3 % at rest; the network holds the
-                    # cone's rest volume, so the lips' volume enters relative to their own rest
-                    # value (a jump would drop the chamber pressure by ~3 kPa in one step and
-                    # ring the new lips by ~0.4 mm)
-                    off[j] = v - self._rest_volume
-                self.cups[j].state.set_lip_readout(gap[2 * k], gap[2 * k + 1], v - off[j], fn[2 * k] + fn[2 * k + 1])
+                if j not in based:
+                    # first read-out of freshly built lips, 1.5 mm from the surface and open to
+                    # the atmosphere: the chamber is re-based to ambient pressure at the lips'
+                    # own volume (which holds the air column down to the surface, up to 4 cm^3
+                    # for a tilted cup). Before impact-0.5.1 the volume entered relative to this
+                    # read-out, shifted to the reduced cone's rest volume: sealed chambers then
+                    # ran at a third of their volume, and their pressure swung with the lips.
+                    self.pneu.net.reset_chamber(j, v)
+                    based.add(j)
+                self.cups[j].state.set_lip_readout(gap[2 * k], gap[2 * k + 1], v, fn[2 * k] + fn[2 * k + 1])
         self.pneu.t_now = t
         ok = super()._step(mbs, t)
         if batch is not None:

@@ -598,6 +598,21 @@ class PneumaticNetwork:
         self.time += dt
         return self._gauge.tolist()
 
+    def reset_chamber(self, i: int, volume: float, pressure: float | None = None) -> None:
+        """Re-base chamber ``i`` (0-based): volume [m^3] and absolute pressure [Pa] (default
+        ambient), its gas mass to match, its last mass flow zero (a chamber whose boundary is
+        replaced while it is open to the atmosphere: the full impact model's new ANCF lips)."""
+        v = float(volume)
+        p = self.pa if pressure is None else float(pressure)
+        if not (0 <= int(i) < self.n):
+            raise CupmechInputError(f"i: must be in 0..{self.n - 1}, got {i!r}")
+        if not (math.isfinite(v) and v > 0.0 and math.isfinite(p) and p > 0.0):
+            raise CupmechInputError("volume and pressure: must be finite and > 0")
+        k = int(i) + 1
+        self._vol[k] = v
+        self._m[k] = p * v / self.RT
+        self._mdot[k] = 0.0
+
     def set_compliance(self, dp_grid, volume_ratio) -> None:
         """Chamber volumes that follow the chamber's own vacuum (a compliant lip).
 

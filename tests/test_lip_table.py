@@ -57,17 +57,20 @@ def test_table_is_the_ancf_pressure_share(ancf):
         assert 40e3 * w * _interp(d, ell, 1e-3 * dm) == pytest.approx(full, rel=0.08), dm
 
 
-def test_table_is_the_ancf_chamber_volume_under_vacuum(ancf):
-    """Validation: the chamber volume ratio V(depth, 40 kPa) / V(depth, 0) is the ANCF lips'
-    within 2 % (a running minimum over the vacuum levels is the only processing)."""
-    depths, f0, f40 = ancf
+def test_table_is_the_ancf_chamber_volume_under_vacuum():
+    """Validation: the chamber volume ratio of a sealed cup under vacuum, V(depth, 40 kPa) /
+    V(depth, 0), is the ANCF lips' (:func:`cupmech.model.lipfit.sealed_volume_ratio`: pressed,
+    then the vacuum ramped) within 2 % at 1 and 3 mm (the running minimum over the vacuum
+    levels is the only processing); at 40 kPa the vacuum takes about a third of the chamber at
+    small compression, less as the holder bottoms out."""
+    from cupmech.model.lipfit import sealed_volume_ratio
+
     d, _, _, dp, _, vr = lip_table()
     k = dp.index(40e3)
-    for i, dm in enumerate(depths):
-        assert _interp(d, vr[k], 1e-3 * dm) == pytest.approx(f40["volume"][i] / f0["volume"][i], rel=0.02), dm
-    # at 40 kPa the vacuum takes about 40 % of the chamber over the first 2 mm of compression
-    # (measured 0.58 / 0.56 / 0.58 at 0.5 / 1 / 2 mm), less as the holder bottoms out
-    assert all(0.5 < _interp(d, vr[k], 1e-3 * dm) < 0.65 for dm in (0.5, 1.0, 2.0))
+    for dm in (1.0, 3.0):
+        full = sealed_volume_ratio(dm)[k]
+        assert _interp(d, vr[k], 1e-3 * dm) == pytest.approx(full, rel=0.02), dm
+    assert all(0.55 < _interp(d, vr[k], 1e-3 * dm) < 0.75 for dm in (0.5, 1.0, 2.0))
     assert _interp(d, vr[k], 5e-3) > 0.85
 
 

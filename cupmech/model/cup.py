@@ -52,14 +52,16 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
   frictionless), shared with the full model.
 
 The chamber is the truncated cone between the holder root plane and the surface plus the
-trigger-cup interior. Under its own vacuum it gives way (``model.reduced_lip.chamber_volume =
-"vacuum_table"``): the atmosphere bends the skirt into the chamber, so its volume is the cone's
-times the ANCF lips' ratio ``V(d, dp) / V(d, 0)`` at the cup's axial compression ``d`` (lip table
-``volume_ratio``; e.g. 0.58 at 1 mm and 40 kPa). The ratio is handed to the pneumatic network
-as a pressure-dependent volume and solved implicitly there
-(:meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`); without it (``"cone"``,
-impact-0.4) a sealed chamber that springs back from its compression ends 15-20 kPa more
-evacuated than the full model's. Its opening: a lip edge whose face (undeformed, or steepened by the
+trigger-cup interior (``model.reduced_lip.chamber_volume = "cone"``, the default). As an option
+(``"vacuum_table"``) it gives way to its own vacuum: the atmosphere bends the skirt into the
+chamber, so its volume is the cone's times the ANCF lips' ratio ``V(d, dp) / V(d, 0)`` of a
+sealed cup at its axial compression ``d`` (lip table ``volume_ratio``, e.g. 0.62 at 1 mm and
+40 kPa), handed to the pneumatic network as a pressure-dependent volume and solved implicitly
+there (:meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`). Against the full
+impact model the option overshoots (minimum pressures 5-10 kPa above the full model's, 91-92 %
+outcome agreement against 96 % with the cone), so it stays off.
+
+Its opening: a lip edge whose face (undeformed, or steepened by the
 vacuum) stays more than ``roughness_gap`` above the surface leaves a leak; the leak area is
 ``pi R_tip (g_+ + g_-)`` (a linearly varying gap around the mouth, mean gap g/2 over the
 circumference).

@@ -192,7 +192,7 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     # depth 0: the force vanishes, the pressure length extrapolates the first two points
     l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
     rdp, reach = free_reach_from_full(lip_elements)
-    vr = vacuum_volume_from_full(lip_elements, [0.0] + d, rdp, v0=f0["volume"])
+    vr = vacuum_volume_from_full(lip_elements, [0.0] + d, rdp)
     return {"depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
             "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
@@ -239,28 +239,73 @@ def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03
     return list(dps), out
 
 
-def vacuum_volume_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=REACH_DP, v0=None):
-    """The chamber volume of a pressed cup under vacuum, relative to the same cup without:
-    ``V(d, dp) / V(d, 0)`` of the ANCF lips (both sides,
-    :meth:`cupmech.model.lip.LipHandle.chamber_volume`) of an aligned cup pressed to the depth
-    ``d`` with the vacuum ``dp`` on the lips (the atmosphere bends the skirt into the chamber).
-    One row per ``dps`` (the first, 0 Pa, is 1), one column per depth; depth 0 takes the first
-    pressed depth's value (a touching lip). The rows are made non-increasing in ``dp`` (a
-    running minimum removes the discretised contact's jitter). ``v0`` are the volumes without
-    vacuum at the depths > 0 (measured here when not given)."""
-    d = [x for x in depths_mm if x > 0.0]
-    if v0 is None:
-        v0 = full_lip_response(0.0, 0.0, d, lip_elements=lip_elements)["volume"]
-    rows, prev = [], [1.0] * len(d)
+def sealed_volume_ratio(depth_mm: float, dps=REACH_DP, *, lip_elements: int = 4, speed: float = 0.02,
+                        ramp: float = 0.03) -> list:
+    """Chamber volume of a sealed cup under its vacuum over the volume without, ANCF lips.
+
+    The lips of a fixed, aligned cup are pressed by a flat surface at ``speed`` to
+    ``depth_mm`` without vacuum (the edges seal and stick where they land), the surface then
+    stops and the vacuum on the lips ramps quasi-statically to ``max(dps)`` over ``ramp`` s; at
+    each level of ``dps`` the ratio ``V(dp) / V(0)`` of the lips' chamber volume (both sides,
+    :meth:`cupmech.model.lip.LipHandle.chamber_volume`; the first entry is 1). This is the
+    order of a perch -- seal, then vacuum -- so the tips are held by friction; a lip put under
+    vacuum before it touches curls inwards first and gives a smaller ratio (0.56 against 0.62
+    at 1 mm and 40 kPa)."""
+    import numpy as np
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, lip_section
+
+    cup, model, surface = _designs()
+    sec = lip_section(cup)
+    lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * sec.thickness - 1e-4
+    t_press = (1e-3 * depth_mm + 1e-4) / speed
+
+    def motion(t):
+        return np.array([0.0, lam + speed * min(t, t_press)]), np.array([0.0, speed if t < t_press else 0.0])
+
+    sc, mbs = _exu.new_system()
+    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
+    dp_max = max(dps)
+    t_hold = t_press + 0.005
+
+    def pre(mbs, t):
+        dp = dp_max * min(max(t - t_hold, 0.0) / ramp, 1.0)
+        for h in hs:
+            h.set_pressure_difference(mbs, dp)
+        return True
+
+    mbs.SetPreStepUserFunction(pre)
+    mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(sum(h.update_contact_set(mbs, t=t) for h in hs)), -1.0])
+    mbs.Assemble()
+    ss = _exu.dynamic_settings(model, end_time=0.01)
+    ss.timeIntegration.discontinuous.iterationTolerance = 0.5
+    t0, vols = 0.0, []
     for dp in dps:
-        if dp <= 0.0:
-            row = [1.0] * len(d)
-        else:
-            v = full_lip_response(0.0, dp, d, lip_elements=lip_elements)["volume"]
-            row = [min(a / b, 1.0, p) for a, b, p in zip(v, v0, prev)]
-        prev = row
-        rows.append(([row[0]] if len(d) < len(depths_mm) else []) + row)
-    return rows
+        t1 = t_hold + ramp * dp / dp_max
+        if t1 > t0:
+            ss.timeIntegration.startTime, ss.timeIntegration.endTime = t0, t1
+            ss.timeIntegration.numberOfSteps = max(1, int(round((t1 - t0) / model.solver.step_size)))
+            mbs.SolveDynamic(ss, updateInitialValues=True)
+            t0 = t1
+        vols.append(sum(float(h.chamber_volume(mbs)) for h in hs))
+    return [v / vols[0] for v in vols]
+
+
+def vacuum_volume_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=REACH_DP):
+    """The table of :func:`sealed_volume_ratio`: one row per ``dps`` (the first, 0 Pa, is 1),
+    one column per depth; depth 0 takes the first pressed depth's value (a touching lip). The
+    rows are made non-increasing in ``dp`` (a running minimum removes the discretised
+    contact's jitter)."""
+    d = [x for x in depths_mm if x > 0.0]
+    cols = [sealed_volume_ratio(x, dps, lip_elements=lip_elements) for x in d]
+    rows = []
+    for m in range(len(dps)):
+        row = [min(c[m], 1.0) for c in cols]
+        if rows:
+            row = [min(a, b) for a, b in zip(row, rows[-1])]
+        rows.append(row)
+    return [([r[0]] if len(d) < len(depths_mm) else []) + r for r in rows]
 
 
 def write_table(tab: dict, path) -> None:
@@ -287,8 +332,9 @@ def write_table(tab: dict, path) -> None:
              "# free axial reach of an unsupported lip edge under the vacuum (pressure ramped quasi-statically)",
              f"reach_dp_Pa = {arr(tab['reach_dp_Pa'])}",
              f"reach_m = {arr(tab['reach_m'])}",
-             "# chamber volume of a pressed cup under the vacuum relative to the same cup without, V(depth, dp) / V(depth, 0):",
-             "# one row per reach_dp_Pa, one column per depth_m (the skirt bends into the chamber; ANCF lips of an aligned cup)",
+             "# chamber volume of a sealed cup under its vacuum relative to the same cup without, V(depth, dp) / V(depth, 0):",
+             "# one row per reach_dp_Pa, one column per depth_m (pressed, then the vacuum ramped: the skirt bends into the",
+             "# chamber; ANCF lips of an aligned cup; used with model.reduced_lip.chamber_volume = vacuum_table)",
              "volume_ratio = [" + ", ".join(arr(r) for r in tab["volume_ratio"]) + "]", ""]
     Path(path).write_text("\n".join(lines))
 

@@ -146,8 +146,9 @@ def test_closed_form_chute_end_stop_restitution():
     """Slider spun into its end stop (airframe held): the stop is a penalty spring with the
     pad damping ratio zeta, c = 2 zeta sqrt(k J), so the rebound ratio is the linear
     spring-dashpot restitution exp(-zeta pi / sqrt(1 - zeta^2)) (0.62 at zeta = 0.15; the
-    return springs are made negligible, 1 N/m, so that the ratio is the stop's alone: the
-    calibrated 272.5 N/m would add 8 %); before the fix the stops were perfectly elastic."""
+    return springs are made negligible, 1 N/m, so that the ratio is the stop's alone: their
+    share grows with the calibrated stiffness, +8 % at 272.5 N/m); before the fix the stops
+    were perfectly elastic."""
     exu = pytest.importorskip("exudyn")
     from cupmech.model.airframe import add_airframe
     from cupmech.model.gripper import add_gripper, slider_com_geometry

@@ -14,7 +14,11 @@ integrated implicitly. The cup contacts (lip edges, trigger, holder rim), the ai
 contact, the trigger lever (Eq. 1) and the pneumatic network are evaluated once per step in a
 pre-step function from the state at the start of the step and applied as resultant loads on each
 body (explicit force coupling, first order in h). The contact time scales, sqrt(m/k) with the
-stiffest contact on the lightest body, are > 25 h at the default step, so this is stable.
+stiffest contact on the lightest body, are > 25 h at the default step, so this is stable. The
+pre-step is two compiled kernels over float64 arrays (:func:`cupmech.model.cup.cups_step` before
+the pneumatic step, :func:`cupmech.model.cup.suction_and_outline` after it; the cups' states
+are rows of one array, viewed by :class:`~cupmech.model.cup.CupState`) and the loads handed to
+Exudyn: about 25 us of Python and kernels per step against Exudyn's own ~10-17 us.
 
 Pneumatics: one model for both fidelities, the shared vacuum line of
 :class:`cupmech.model.pneumatics.PneumaticNetwork` (implicit, compressible orifices with choking,

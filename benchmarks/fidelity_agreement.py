@@ -1,7 +1,7 @@
 """Agreement of the reduced and the full (ANCF-lip) impact model on a validation set (issue 3).
 
 ``python benchmarks/fidelity_agreement.py [--n 64] [--seed 3] [--workers 2] [--lip-elements 4]
-[--element-check 8] [--out benchmarks/results/fidelity]``
+[--element-check 8] [--step-check 64] [--full-step-check 64] [--out benchmarks/results/fidelity]``
 
 Validation set
     A fixed-seed Latin hypercube (``scipy.stats.qmc.LatinHypercube``, one point per stratum
@@ -315,8 +315,14 @@ def _grippers(summary):
     return [g for g in summary if g not in ("overall", "disagreements", "categories", "robust")]
 
 
+def _pct(x) -> str:
+    """``k/n (p %)`` of an :func:`agreement` dict."""
+    return f"{x['outcome_agree']}/{x['n']} ({100 * x['outcome_fraction']:.1f} %)"
+
+
 def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | None,
-                   characteristic: dict | None = None, step_check: dict | None = None) -> None:
+                   characteristic: dict | None = None, step_check: dict | None = None,
+                   full_step_check: dict | None = None) -> None:
     ov = summary["overall"]["agreement"]
     lines = ["# Fidelity agreement: reduced vs full impact model", "",
              f"{meta['machine']}; {meta['date']}; validation set: Latin hypercube n = {meta['n']} (seed "
@@ -399,14 +405,20 @@ def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | 
                   f"full model's outcome on {pc(robust['overall'])}; "
                   + "; ".join(f"{g}: {pc(robust[g])}" for g in _grippers(summary) if g in robust) + "."]
     if step_check:
-        def pct(x):
-            return f"{x['outcome_agree']}/{x['n']} ({100 * x['outcome_fraction']:.1f} %)"
-
         lines += ["", "## Step check: reduced model at its step h and at h/4", "",
                   "How far the outcome itself is converged in the step (a floor for any reduced-vs-full agreement):", "",
-                  f"- reduced(h) vs reduced(h/4): {pct(step_check['self'])} identical outcomes;",
-                  f"- reduced(h/4) vs full: {pct(step_check['fine_vs_full'])};",
-                  f"- reduced(h) vs full on the same points: {pct(step_check['coarse_vs_full'])}."]
+                  f"- reduced(h) vs reduced(h/4): {_pct(step_check['self'])} identical outcomes;",
+                  f"- reduced(h/4) vs full: {_pct(step_check['fine_vs_full'])};",
+                  f"- reduced(h) vs full on the same points: {_pct(step_check['coarse_vs_full'])}."]
+    if full_step_check:
+        fs = full_step_check
+
+        lines += ["", "## Step check: full model at its step and at half of it", "",
+                  "Whether refining both models brings them together:", "",
+                  f"- full(h) vs full(h/2): {_pct(fs['self'])} identical outcomes;",
+                  f"- reduced(h) vs full(h/2): {_pct(fs['reduced_vs_fine'])};"]
+        if "reduced_fine_vs_fine" in fs:
+            lines += [f"- reduced(h/4) vs full(h/2): {_pct(fs['reduced_fine_vs_fine'])}."]
     if characteristic:
         ch = characteristic
         lines += ["", "## Lip force-compression characteristic (aligned cup, both edges, static)", "",
@@ -444,6 +456,8 @@ def main(argv=None) -> int:
                     help="re-run the first K points per gripper with the design file's element count")
     ap.add_argument("--step-check", type=int, default=0, metavar="K",
                     help="re-run the first K points per gripper with the reduced model at a quarter of its step")
+    ap.add_argument("--full-step-check", type=int, default=0, metavar="K",
+                    help="re-run the first K points per gripper with the full model at half its step")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "fidelity"))
     ap.add_argument("--note", action="append", default=[], help="free-text note for the report (repeatable)")
     ap.add_argument("--no-characteristic", action="store_true", help="skip the static lip force-compression comparison")
@@ -458,7 +472,7 @@ def main(argv=None) -> int:
         d["summary"]["robust"] = robust_agreement(d["rows"], d.get("element_check"), d.get("step_check"))
         src.write_text(json.dumps(d, indent=1, default=str))
         write_markdown(src.with_suffix(".md"), d["meta"], d["summary"], d.get("element_check"),
-                       d.get("lip_characteristic"), d.get("step_check"))
+                       d.get("lip_characteristic"), d.get("step_check"), d.get("full_step_check"))
         print(f"wrote {src.with_suffix('.md')}")
         return 0
 
@@ -477,9 +491,18 @@ def main(argv=None) -> int:
                                 tag="-quarter-step")
         for t in step_tasks:
             t["overrides"] = {"model:solver.reduced_step_size": h_fine}
+    fstep_tasks = []
+    if a.full_step_check:
+        from cupmech.design import load_model_params
+
+        h_half = 0.5 * load_model_params().solver.step_size
+        fstep_tasks = make_tasks(pts[:a.full_step_check], a.grippers, phi_s_deg=a.phi_s, lip_elements=a.lip_elements,
+                                 fidelities=("full",), tag="-half-step")
+        for t in fstep_tasks:
+            t["overrides"] = dict(t["overrides"] or {}, **{"model:solver.step_size": h_half})
     load0 = _load()
     t0 = time.perf_counter()
-    results = run_tasks(tasks + check_tasks + step_tasks, a.workers)
+    results = run_tasks(tasks + check_tasks + step_tasks + fstep_tasks, a.workers)
     wall = time.perf_counter() - t0
     rows = pair_rows(tasks, results)
     summary = summarise(rows)
@@ -502,6 +525,22 @@ def main(argv=None) -> int:
         step_check = {"step_ratio": 0.25, "self": agreement(srow, "coarse", "fine"),
                       "fine_vs_full": agreement(srow, "fine", "full"),
                       "coarse_vs_full": agreement(srow, "coarse", "full"), "rows": srow}
+    full_step_check = None
+    if fstep_tasks:
+        frow = refinement_rows(rows, fstep_tasks, results, "full")
+        by_key = {(r["gripper"], r["index"]): r for r in rows}
+        sc_key = {(r["gripper"], r["index"]): r for r in (step_check or {}).get("rows", [])}
+        for r in frow:
+            key = (r["gripper"], r["index"])
+            r["reduced_outcome"], r["reduced_mode"] = by_key[key]["reduced_outcome"], by_key[key]["reduced_mode"]
+            if key in sc_key:
+                r["reduced_fine_outcome"] = sc_key[key]["fine_outcome"]
+                r["reduced_fine_mode"] = sc_key[key]["fine_mode"]
+        full_step_check = {"step_ratio": 0.5, "self": agreement(frow, "coarse", "fine"),
+                           "reduced_vs_fine": agreement(frow, "reduced", "fine"), "rows": frow}
+        both = [r for r in frow if "reduced_fine_outcome" in r]
+        if both:
+            full_step_check["reduced_fine_vs_fine"] = agreement(both, "reduced_fine", "fine")
     summary["robust"] = robust_agreement(rows, element_check, step_check)
     meta = {"n": a.n, "seed": a.seed, "grippers": [Path(g).stem for g in a.grippers], "phi_s_deg": a.phi_s,
             "lip_elements": a.lip_elements, "workers": a.workers, "total_wall_s": wall,
@@ -511,9 +550,10 @@ def main(argv=None) -> int:
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps({"meta": meta, "summary": summary, "element_check": element_check,
-                                                    "step_check": step_check, "lip_characteristic": characteristic,
+                                                    "step_check": step_check, "full_step_check": full_step_check,
+                                                    "lip_characteristic": characteristic,
                                                     "rows": rows}, indent=1, default=str))
-    write_markdown(out.with_suffix(".md"), meta, summary, element_check, characteristic, step_check)
+    write_markdown(out.with_suffix(".md"), meta, summary, element_check, characteristic, step_check, full_step_check)
     ov = summary["overall"]["agreement"]
     print(f"outcome agreement: {ov['outcome_agree']}/{ov['n']} = {100 * ov['outcome_fraction']:.1f} % "
           f"(Wilson 95 % {100 * ov['outcome_wilson95'][0]:.1f}-{100 * ov['outcome_wilson95'][1]:.1f} %); "

@@ -217,38 +217,25 @@ def lip_characteristic(depths_mm=(0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0), lip_eleme
     surface is pushed past the lip edge [mm]: the reduced model's pseudo-rigid lips
     (:func:`cupmech.model.cup.lip_normal_force`, two edges) and the full model's ANCF lips
     (both sides, active-set contact as in the impact, surface pushed at 0.02 m/s)."""
-    from exudyn.itemInterface import ObjectGround
-
     from cupmech.design import load_cup, load_model_params, load_surface
     from cupmech.model import _exu
     from cupmech.model.cup import cup_constants, lip_normal_force
-    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount, lip_section
+    from cupmech.model.lip import Plane, lip_section
+    from cupmech.model.lipfit import _ground_lips, _press_settings, _solve_span
 
     cup, model, surf = load_cup(), load_model_params(), load_surface()
     sec = lip_section(cup)
     cc = cup_constants(cup, model)
     v = 0.02
     sc, mbs = _exu.new_system()
-    og = mbs.AddObject(ObjectGround())
     plane = Plane(point=(0.0, -sec.length * math.cos(sec.cone_angle) - 0.5 * sec.thickness), normal=(0.0, 1.0),
                   velocity=(0.0, v))
-    hs = []
-    for side in (+1, -1):
-        root, ang = lip_mount(cup, side)
-        hs.append(add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surf,
-                               plane=plane, side=side, n_elements=lip_elements, active_set=True))
-    mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(sum(h.update_contact_set(mbs, t=t) for h in hs)), -1.0])
-    mbs.Assemble()
-    ss = _exu.dynamic_settings(model, end_time=0.01)
-    ss.timeIntegration.discontinuous.iterationTolerance = 0.5
+    hs = _ground_lips(mbs, cup, model, surf, plane, lip_elements)
+    ss = _press_settings(mbs, hs, model)
     t0, full = 0.0, []
     for d in depths_mm:
-        t1 = 1e-3 * d / v
-        ss.timeIntegration.startTime, ss.timeIntegration.endTime = t0, t1
-        ss.timeIntegration.numberOfSteps = max(1, int(round((t1 - t0) / model.solver.step_size)))
-        mbs.SolveDynamic(ss, updateInitialValues=True)
+        t0 = _solve_span(mbs, ss, model, t0, 1e-3 * d / v)
         full.append(sum(h.normal_force(mbs) for h in hs))
-        t0 = t1
     reduced = [2.0 * lip_normal_force(cc, 1e-3 * d) for d in depths_mm]
     return {"depth_mm": list(depths_mm), "reduced_N": reduced, "full_N": full, "lip_elements": lip_elements,
             "lip_axial_depth_mm": 1e3 * cc.h_l}

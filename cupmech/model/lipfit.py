@@ -58,6 +58,40 @@ def _ground_lips(mbs, cup, model, surface, plane, lip_elements):
     return hs
 
 
+def _press_settings(mbs, hs, model, pressure=None):
+    """Make the lips ``hs`` of a pressing experiment ready to run: the vacuum ``pressure(t)``
+    [Pa] on them before each step (none if ``None``), their active contact sets updated after
+    each Newton solve (as in the impact), the system assembled; returns the dynamic settings
+    (the spans are set by :func:`_solve_span`)."""
+    from cupmech.model import _exu
+
+    if pressure is not None:
+        def pre(mbs, t):
+            dp = pressure(t)
+            for h in hs:
+                h.set_pressure_difference(mbs, dp)
+            return True
+
+        mbs.SetPreStepUserFunction(pre)
+    mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(sum(h.update_contact_set(mbs, t=t) for h in hs)), -1.0])
+    mbs.Assemble()
+    ss = _exu.dynamic_settings(model, end_time=0.01)
+    ss.timeIntegration.discontinuous.iterationTolerance = 0.5
+    return ss
+
+
+def _solve_span(mbs, ss, model, t0: float, t1: float) -> float:
+    """Integrate from ``t0`` to ``t1`` [s] at ``model.solver.step_size`` (nothing if ``t1 <= t0``);
+    returns the time reached."""
+    if t1 <= t0:
+        return t0
+    ti = ss.timeIntegration
+    ti.startTime, ti.endTime = t0, t1
+    ti.numberOfSteps = max(1, int(round((t1 - t0) / model.solver.step_size)))
+    mbs.SolveDynamic(ss, updateInitialValues=True)
+    return t1
+
+
 def _plane_normal(tilt):
     """Unit normal of the surface tilted by ``tilt`` [rad] (pointing at the cup, which looks along -y)."""
     return (-math.sin(tilt), math.cos(tilt))
@@ -67,8 +101,7 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
                       lip_elements: int | None = 4, speed: float = 0.02, model=None, cup=None, surface=None):
     """ANCF lips (:func:`cupmech.model.lip.add_ancf_lip`, active-set contact as in the impact)
     of a fixed cup pressed by the tilted surface; returns ``{"depth_mm", "N+", "N-", "gap+",
-    "gap-", "volume"}`` (lists, N, m and m^3; ``volume`` is the lips' chamber volume,
-    :meth:`cupmech.model.lip.LipHandle.chamber_volume` of both sides)."""
+    "gap-"}`` (lists, N and m)."""
     import numpy as np
 
     from cupmech.model import _exu
@@ -82,41 +115,22 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
     plane = Plane(point=(lam * n[0], lam * n[1]), normal=n, velocity=(speed * n[0], speed * n[1]))
     sc, mbs = _exu.new_system()
     hs = _ground_lips(mbs, cup, model, surface, plane, lip_elements)
-
-    def prestep(mbs, t):
-        if dp:
-            for h in hs:
-                h.set_pressure_difference(mbs, dp)
-        return True
-
-    mbs.SetPreStepUserFunction(prestep)
-    mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(sum(h.update_contact_set(mbs, t=t) for h in hs)), -1.0])
-    mbs.Assemble()
-    ss = _exu.dynamic_settings(model, end_time=0.01)
-    ss.timeIntegration.discontinuous.iterationTolerance = 0.5
-    out = {"depth_mm": list(depths_mm), "N+": [], "N-": [], "gap+": [], "gap-": [], "volume": []}
+    ss = _press_settings(mbs, hs, model, (lambda t: dp) if dp else None)
+    out = {"depth_mm": list(depths_mm), "N+": [], "N-": [], "gap+": [], "gap-": []}
     t0 = 0.0
     # each value is the median of five samples 0.05 mm apart around the depth: the contact
     # points of the discretised lip switch one by one, which makes a single sample jump
     for d in depths_mm:
         fs = {"+": [], "-": []}
         gs = {"+": [], "-": []}
-        vs = []
         for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
-            t1 = (1e-3 * max(d + dd, 0.0) + 1e-4) / speed
-            if t1 > t0:
-                ss.timeIntegration.startTime, ss.timeIntegration.endTime = t0, t1
-                ss.timeIntegration.numberOfSteps = max(1, int(round((t1 - t0) / model.solver.step_size)))
-                mbs.SolveDynamic(ss, updateInitialValues=True)
-                t0 = t1
+            t0 = _solve_span(mbs, ss, model, t0, (1e-3 * max(d + dd, 0.0) + 1e-4) / speed)
             for h, key in zip(hs, ("+", "-")):
                 fs[key].append(float(h.normal_force(mbs)))
                 gs[key].append(max(float(h.seal_gap(mbs)), 0.0))
-            vs.append(sum(float(h.chamber_volume(mbs)) for h in hs))
         for key in ("+", "-"):
             out["N" + key].append(float(np.median(fs[key])))
             out["gap" + key].append(float(np.median(gs[key])))
-        out["volume"].append(float(np.median(vs)))
     return out
 
 
@@ -228,12 +242,7 @@ def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03
     ss = _exu.dynamic_settings(model, end_time=t_end)
     t0, out = 0.0, []
     for dp in dps:
-        t1 = t_end * dp / dp_max
-        if t1 > t0:
-            ss.timeIntegration.startTime, ss.timeIntegration.endTime = t0, t1
-            ss.timeIntegration.numberOfSteps = max(1, int(round((t1 - t0) / model.solver.step_size)))
-            mbs.SolveDynamic(ss, updateInitialValues=True)
-            t0 = t1
+        t0 = _solve_span(mbs, ss, model, t0, t_end * dp / dp_max)
         # the cup looks along -y: reach = how far the edge moved along -y
         out.append(max(float(tip0[1] - hs[0].tip_position(mbs)[1]), 0.0))
     return list(dps), out
@@ -268,26 +277,10 @@ def sealed_volume_ratio(depth_mm: float, dps=REACH_DP, *, lip_elements: int = 4,
     hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
     dp_max = max(dps)
     t_hold = t_press + 0.005
-
-    def pre(mbs, t):
-        dp = dp_max * min(max(t - t_hold, 0.0) / ramp, 1.0)
-        for h in hs:
-            h.set_pressure_difference(mbs, dp)
-        return True
-
-    mbs.SetPreStepUserFunction(pre)
-    mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(sum(h.update_contact_set(mbs, t=t) for h in hs)), -1.0])
-    mbs.Assemble()
-    ss = _exu.dynamic_settings(model, end_time=0.01)
-    ss.timeIntegration.discontinuous.iterationTolerance = 0.5
+    ss = _press_settings(mbs, hs, model, lambda t: dp_max * min(max(t - t_hold, 0.0) / ramp, 1.0))
     t0, vols = 0.0, []
     for dp in dps:
-        t1 = t_hold + ramp * dp / dp_max
-        if t1 > t0:
-            ss.timeIntegration.startTime, ss.timeIntegration.endTime = t0, t1
-            ss.timeIntegration.numberOfSteps = max(1, int(round((t1 - t0) / model.solver.step_size)))
-            mbs.SolveDynamic(ss, updateInitialValues=True)
-            t0 = t1
+        t0 = _solve_span(mbs, ss, model, t0, t_hold + ramp * dp / dp_max)
         vols.append(sum(float(h.chamber_volume(mbs)) for h in hs))
     return [v / vols[0] for v in vols]
 

@@ -637,6 +637,8 @@ class PneumaticNetwork:
             raise CupmechInputError("dp_grid: must start at 0 Pa and increase (>= 2 levels)")
         if r.shape != (self.n, g.shape[0]):
             raise CupmechInputError(f"volume_ratio: must have the shape ({self.n}, {g.shape[0]})")
+        if not np.all((r > 0.0) & (r <= 1.0)):
+            raise CupmechInputError("volume_ratio: values must be in (0, 1]")
         self._dpg, self._dv = g, r
 
     def _implicit_euler(self, h, v_new, gaps, leaks, tol, max_iter, v_min):
@@ -656,14 +658,13 @@ class PneumaticNetwork:
 
 # ================================================================================ step kernels
 @njit
-def _capacity(ci, p, pa, dpg, dvr, RT):
+def _capacity(ci, p, pa, dpg, dvr):
     """Capacity ``c(p) = V(p) / (R T)`` [kg/Pa] of a chamber with the geometric capacity ``ci``
     and the volume-ratio row ``dvr`` over ``dpg`` (:meth:`PneumaticNetwork.set_compliance`),
-    and ``dc/dp``; ``(ci, 0)`` without compliance (``dpg`` of length 1) or at/above ambient.
-    Rows that are all zero (a cup out of reach) count as ratio 1."""
+    and ``dc/dp``; ``(ci, 0)`` without compliance (``dpg`` of length 1) or at/above ambient."""
     m_ = dpg.shape[0]
     dp = pa - p
-    if m_ < 2 or dp <= 0.0 or dvr[0] == 0.0:
+    if m_ < 2 or dp <= 0.0:
         return ci, 0.0
     if dp >= dpg[m_ - 1]:
         return ci * dvr[m_ - 1], 0.0
@@ -675,10 +676,10 @@ def _capacity(ci, p, pa, dpg, dvr, RT):
 
 
 @njit
-def _capacity_min(ci, dpg, dvr, RT):
+def _capacity_min(ci, dpg, dvr):
     """The smallest capacity of :func:`_capacity` (under the largest tabulated vacuum)."""
     m_ = dpg.shape[0]
-    if m_ < 2 or dvr[0] == 0.0:
+    if m_ < 2:
         return ci
     return ci * dvr[m_ - 1]
 
@@ -806,19 +807,19 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
             wk[k, _W_GT] = cdt * (a if a < a_side else a_side)
             wk[k, _W_GL] = gl
             wk[k, _W_P0] = mi / ci
-            wk[k, _W_CMIN] = _capacity_min(ci, dpg, dv[i], RT) if comp else ci
+            wk[k, _W_CMIN] = _capacity_min(ci, dpg, dv[i]) if comp else ci
             k += 1
             continue
         # closed trigger: the chamber sees the atmosphere only (leak, check valve)
         p = mi / ci
         if p == pa or (gl == 0.0 and (gv == 0.0 or p <= pa) and not comp):
             continue  # no flow: the mass is kept, the pressure follows the volume
-        p, ml, _, _, _, _, it = _solve_chamber(ci, mi, h, 0.0, 0.0, gl, gv, pa, p, tol, inner_iter, dpg, dv[i], RT)
+        p, ml, _, _, _, _, it = _solve_chamber(ci, mi, h, 0.0, 0.0, gl, gv, pa, p, tol, inner_iter, dpg, dv[i])
         its = it if it > its else its
         mm = mi + h * ml
         wk[i + 1, _W_MNEW] = mm if mm > 0.0 else ci * p
         if comp:
-            wk[i, _W_VN] = _capacity(ci, p, pa, dpg, dv[i], RT)[0] * RT
+            wk[i, _W_VN] = _capacity(ci, p, pa, dpg, dv[i])[0] * RT
     # the line with the open chambers: scalar safeguarded Newton on p_L
     c0 = vol[0] / RT
     m0 = m[0]
@@ -858,7 +859,7 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
         for j in range(k):
             r0, r1, r2, r3, r4, r5, r6 = _solve_chamber(wk[j, _W_C], wk[j, _W_M], h, pl, wk[j, _W_GT],
                                                         wk[j, _W_GL], gv, pa, wk[j, _W_P], tol, inner_iter,
-                                                        dpg, dv[iw[j]], RT)
+                                                        dpg, dv[iw[j]])
             wk[j, _W_P] = r0
             wk[j, _W_ML] = r1
             wk[j, _W_MT] = r2
@@ -901,7 +902,7 @@ def _open_volumes(par, k, iw, wk, dpg, dv):
     pa = par[_P_PA]
     for j in range(k):
         i = iw[j]
-        wk[i, _W_VN] = _capacity(wk[j, _W_C], wk[j, _W_P], pa, dpg, dv[i], RT)[0] * RT
+        wk[i, _W_VN] = _capacity(wk[j, _W_C], wk[j, _W_P], pa, dpg, dv[i])[0] * RT
 
 
 @njit
@@ -949,7 +950,7 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, d
             fj = ml - mt
             wk[j, _W_F] = fj
             if comp:
-                cj, dcj = _capacity(ci, pc, pa, dpg, dv[iw[j]], RT)
+                cj, dcj = _capacity(ci, pc, pa, dpg, dv[iw[j]])
                 aj = cj + pc * dcj - h * (ld - tu)
                 rj = cj * pc - wk[j, _W_M] - h * fj
             else:
@@ -1000,7 +1001,7 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, d
 
 
 @njit
-def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter, dpg, dvr, RT):
+def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter, dpg, dvr):
     """Chamber pressure of one backward-Euler step for a given line pressure ``pl``.
 
     Solves ``F(p) = ci p - mi - h (mdot_leak(p) - mdot_trig(p, pl)) = 0`` (strictly
@@ -1016,7 +1017,7 @@ def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter, dpg, dvr, RT
     """
     comp = dpg.shape[0] > 1
     lo = mi / ci
-    hi = mi / _capacity_min(ci, dpg, dvr, RT) if comp else lo
+    hi = mi / _capacity_min(ci, dpg, dvr) if comp else lo
     if pa < lo:
         lo = pa
     elif pa > hi:
@@ -1038,7 +1039,7 @@ def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter, dpg, dvr, RT
         if gt > 0.0:
             mt, tu, td = _orifice_scalar(p, pl, gt)
         if comp:
-            c, dc = _capacity(ci, p, pa, dpg, dvr, RT)
+            c, dc = _capacity(ci, p, pa, dpg, dvr)
             F = c * p - mi - h * (ml - mt)
             dF = c + p * dc - h * ld + h * tu
         else:

@@ -297,26 +297,26 @@ class ImpactModel:
         self.pneu = self._make_pneumatics(v0)
         n = len(self.cups)
         self._vols, self._gaps, self._leaks = np.zeros(n), np.zeros(n), np.zeros(n)
-        self._rest_volume = self.cc.rest_volume()
-        self._reach = self.cc.R_tip + self.cc.tip_offset + 1e-3
-        self._reach_vac = self._reach + (self.cc.L - self.cc.h_l)
-        self._consts = (s.surface.contact.mu, s.surface.contact.roughness_gap, model.contact.stiffness,
-                        model.contact.damping)
-        self._k_air = model.contact.airframe_stiffness
-        self._c_air = 2.0 * model.contact.pad_damping_ratio * math.sqrt(self._k_air * quad.mass.system / 4.0)
-        self._outline_reach = max(math.hypot(px, py) for px, py in self.outline)
         # the step kernels' arrays (cupmech.model.cup.cups_step / suction_and_outline)
         self._cst, self._tab_d, self._tab_p = _cup.pack_constants(self.cc)
         B = self._B = np.zeros((len(bodies), _cup.N_BODY))
         for i, b in enumerate(bodies):
             B[i, _cup.B_I0], B[i, _cup.B_RX], B[i, _cup.B_RY], B[i, _cup.B_RTH] = b.i0, b.rx, b.ry, b.rth
         self._G = np.array([[cu.body, cu.cx, cu.cy, cu.nx, cu.ny] for cu in self.cups], dtype=np.float64)
+        cc, ct = self.cc, model.contact
+        self._mu = mu = s.surface.contact.mu
+        # a cup farther than this cannot touch: mouth radius, the lip's outer face and 1 mm; under
+        # a vacuum plus the lip pulled straight along the axis (L - h_l, as the ANCF lip can be)
+        reach = cc.R_tip + cc.tip_offset + 1e-3
+        k_air = ct.airframe_stiffness
         prm = self._prm = np.zeros(_cup.N_PARAM)
-        mu, rough, kt, cn = self._consts
-        prm[_cup.P_MU], prm[_cup.P_ROUGH], prm[_cup.P_KT], prm[_cup.P_CN], prm[_cup.P_H] = mu, rough, kt, cn, self.h
-        prm[_cup.P_REACH], prm[_cup.P_REACH_VAC], prm[_cup.P_REST_V] = self._reach, self._reach_vac, self._rest_volume
+        prm[_cup.P_MU], prm[_cup.P_ROUGH], prm[_cup.P_KT], prm[_cup.P_CN], prm[_cup.P_H] = (
+            mu, s.surface.contact.roughness_gap, ct.stiffness, ct.damping, self.h)
+        prm[_cup.P_REACH], prm[_cup.P_REACH_VAC], prm[_cup.P_REST_V] = reach, reach + (cc.L - cc.h_l), v0
         prm[_cup.P_WITH_LIPS] = 1.0 if self._with_lips else 0.0
-        prm[_cup.P_K_AIR], prm[_cup.P_C_AIR], prm[_cup.P_OUT_REACH] = self._k_air, self._c_air, self._outline_reach
+        prm[_cup.P_K_AIR] = k_air
+        prm[_cup.P_C_AIR] = 2.0 * ct.pad_damping_ratio * math.sqrt(k_air * quad.mass.system / 4.0)
+        prm[_cup.P_OUT_REACH] = max(math.hypot(px, py) for px, py in self.outline)
         # chamber compliance: each chamber's volume under its vacuum relative to the cone (lip
         # table), rows refreshed by the kernel every step from the cups' compression
         if self._with_lips and self.cc.tab_vr:
@@ -469,7 +469,7 @@ class ImpactModel:
             self._prev_sealed = now
         if self.s.record:
             self._record_history(t, fn_tot, gauge)
-        ok = bool(sealed_names) and hold_check(adhesion, self._consts[0], self.weight, self.s.phi_s)
+        ok = bool(sealed_names) and hold_check(adhesion, self._mu, self.weight, self.s.phi_s)
         if rec.t_perch is None and ok:
             rec.t_perch = t
             rec.perch_cup = ",".join(sealed_names)

@@ -84,7 +84,7 @@ from pathlib import Path
 
 from cupmech.model._jit import njit
 
-__all__ = ["CupConstants", "cup_constants", "ContactPoint", "CupState", "lip_normal_force", "evaluate_cup", "leak_area",
+__all__ = ["CupConstants", "cup_constants", "CupState", "lip_normal_force", "evaluate_cup", "leak_area",
            "PRB_GAMMA", "PRB_K_THETA", "JAM_FLOOR", "trigger_axial_stiffness", "free_lip_angle", "pack_constants",
            "cups_step", "suction_and_outline", "N_STATE", "N_BODY", "N_PARAM"]
 
@@ -467,36 +467,6 @@ def _friction(s, ia, x, vx, fn, mu, kt, ct):
         # slip: move the anchor so the spring carries exactly the sliding force
         s[ia] = x + f / kt
     return f
-
-
-class ContactPoint:
-    """A contact point with Coulomb friction through a tangential stick spring (state: anchor)."""
-
-    __slots__ = ("_s",)
-
-    def __init__(self):
-        import numpy as np
-
-        self._s = np.zeros(2)
-
-    @property
-    def anchor(self) -> float:
-        return float(self._s[0])
-
-    @property
-    def active(self) -> bool:
-        return bool(self._s[1])
-
-    @active.setter
-    def active(self, on):
-        self._s[1] = 1.0 if on else 0.0
-
-    def friction(self, x: float, vx: float, fn: float, mu: float, kt: float, ct: float) -> float:
-        """Tangential force [N] on the body at tangential position ``x`` with normal force ``fn``."""
-        return float(_friction(self._s, 0, float(x), float(vx), float(fn), float(mu), float(kt), float(ct)))
-
-    def release(self):
-        self._s[1] = 0.0
 
 
 class CupState:

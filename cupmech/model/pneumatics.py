@@ -922,10 +922,6 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, d
     """
     pa = par[_P_PA]
     comp = dpg.shape[0] > 1
-    pump_on = par[_P_PUMP] != 0.0
-    q0 = par[_P_QFREE]
-    vmax = par[_P_VACMAX]
-    RT = par[_P_RT]
     for j in range(k):
         x = (wk[j, _W_M] + h * mdot[iw[j] + 1]) / wk[j, _W_C]
         wk[j, _W_P] = lo if x < lo else (hi if x > hi else x)
@@ -962,15 +958,9 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, d
             wk[j, _W_E] = ej
             s0_acc -= h * tu * ej / aj
             r0_acc -= h * tu * rj / aj
-        if pump_on:
-            frac = 1.0 - (pa - pl) / vmax
-            if frac > 0.0:
-                if frac >= 1.0:
-                    q, dq = q0, 0.0
-                else:
-                    q, dq = q0 * frac, q0 / vmax
-                f0 -= pl * q / RT
-                jll -= (q + pl * dq) / RT
+        mp, dmp = _pump_flow(par, pl)
+        f0 -= mp
+        jll -= dmp
         dp0 = (c0 * pl - m0 - h * f0 - r0_acc) / (c0 - h * jll - s0_acc)
         err = (dp0 if dp0 > 0.0 else -dp0) / pl
         for j in range(k):

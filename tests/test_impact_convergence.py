@@ -1,9 +1,12 @@
 """Step-size convergence of the impact metrics (reduced model): observed order and Cauchy ratios.
 
-The cup, airframe and pneumatic forces are evaluated once per step from the state at its start
-(explicit coupling), so the metrics converge at first order; with h halved three times the
-successive differences of a smooth metric (the chamber pressure at a fixed time) must shrink by
-a factor near 2."""
+The cup, airframe and pneumatic forces are computed once per step in the pre-step (explicit
+coupling) and enter generalized-alpha's equilibrium at the end of the step; they are evaluated
+at the predicted end state ``q + h v`` (``model.solver.load_predictor = 1``), which removes the
+one-step lag of the stiff contacts (holder end stop, rim pads): the peak force and the minimum
+pressure are within 1 % at the production step. Quantities driven by the trigger gap and the
+pump-down still converge at first order; with h halved three times the successive differences
+of a smooth metric (the chamber pressure at a fixed time) must shrink by a factor near 2."""
 
 import math
 
@@ -44,11 +47,37 @@ def test_event_times_converge_within_the_step(runs):
 
 def test_peak_force_converges(runs):
     # the impact peak is sampled at the steps (max over a ~2 ms force pulse, on the holder's
-    # end stop: 1e6 N/m on the 18 g slider, ~4 steps per period at 2e-4 s): the finer pairs
-    # agree within 2 %, the production step within 15 % of the finest
+    # end stop: 1e6 N/m on the 18 g slider, ~4 steps per period at 2e-4 s); with the end-of-step
+    # predictor every step is within 2 % of the finest (measured 0.4 % at 2e-4 s; 12 % without)
     v = [r.peak_normal_force_N for r in runs]
-    assert abs(v[1] - v[2]) <= 0.02 * v[-1] and abs(v[2] - v[3]) <= 0.02 * v[-1], v
-    assert abs(v[0] - v[-1]) <= 0.15 * v[-1], v
+    assert all(abs(x - v[-1]) <= 0.02 * v[-1] for x in v), v
+
+
+def test_end_of_step_predictor_removes_the_one_step_lag(runs):
+    """The same impact with the loads evaluated at the start state (load_predictor = 0, as
+    before impact-0.6.0): the stiff stop's force lags one step and the production step's peak
+    force is off by ~12 %, against 0.4 % with the predictor (finest step as reference)."""
+    import cupmech
+
+    m = cupmech.load_model_params()
+    m0 = m.model_copy(update={"solver": m.solver.model_copy(update={"load_predictor": 0.0})})
+    lag = simulate_impact("md_gripper.toml", phi_s=math.radians(70), dv_ys=0.3, dv_zs=-0.5,
+                          phi_e=math.radians(5), step_size=HS[0], model=m0)
+    ref = runs[-1].peak_normal_force_N
+    err_lag = abs(lag.peak_normal_force_N - ref)
+    err_pred = abs(runs[0].peak_normal_force_N - ref)
+    assert err_lag > 0.05 * ref and err_pred < 0.2 * err_lag, (lag.peak_normal_force_N, runs[0].peak_normal_force_N, ref)
+
+
+@pytest.mark.parametrize("dv_zs, dv_ys, phi_e_deg", [(-1.385, -0.122, -27.7), (-1.449, -0.689, -32.8)])
+def test_fast_impact_outcome_is_step_independent(dv_zs, dv_ys, phi_e_deg):
+    """Fast, tilted MD impacts (points 19 and 28 of the fidelity set) whose outcome changed
+    between 2e-4 and 5e-5 s while the loads lagged one step (peel at the coarse step, held at
+    the fine one): with the predictor both steps give the same outcome."""
+    out = {(r.outcome, r.mode) for r in
+           (simulate_impact("md_gripper.toml", phi_s=math.radians(70), dv_ys=dv_ys, dv_zs=dv_zs,
+                            phi_e=math.radians(phi_e_deg), step_size=h) for h in (HS[0], HS[2]))}
+    assert len(out) == 1, out
 
 
 def test_evacuation_converges_at_first_order(runs):
@@ -64,10 +93,10 @@ def test_evacuation_converges_at_first_order(runs):
 
 
 def test_min_pressure_converges(runs):
-    # the most negative pressure is a peak of the pump-down/decompression history: it converges
-    # at first order (successive differences shrink by ~2 under halving; measured 1.75 and 2.07),
-    # the production step within 10 % of the finest (measured 6.9 %)
+    # the most negative pressure is a peak of the pump-down/decompression history: successive
+    # differences shrink under halving (measured ratios 2.3 and 1.9), and every step is within
+    # 1 % of the finest (measured 0.15 % at 2e-4 s; 8.5 % without the end-of-step predictor)
     v = [r.min_pressure_Pa for r in runs]
     d = [abs(v[i] - v[i + 1]) for i in range(len(v) - 1)]
     assert all(d[i] > 1.4 * d[i + 1] for i in range(len(d) - 1)), (v, d)
-    assert all(abs(x - v[-1]) <= 0.10 * abs(v[-1]) for x in v), v
+    assert all(abs(x - v[-1]) <= 0.01 * abs(v[-1]) for x in v), v

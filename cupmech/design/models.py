@@ -300,6 +300,7 @@ class ModelSolver(_Section):
     hold_time: Q("s", gt=0, le=10) = 0.05
     rest_speed: Q("m/s", gt=0, le=10) = 0.05
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
+    load_predictor: Q("1", ge=0, le=1) = 1.0
 
 
 class ModelReducedLip(_Section):

@@ -865,8 +865,8 @@ N_BODY = 15
 #: columns of a cup mount row: carrying body, mouth centre and cup direction in the body frame
 G_BODY, G_CX, G_CY, G_NX, G_NY = range(5)
 #: entries of the parameter vector of :func:`cups_step`
-P_MU, P_ROUGH, P_KT, P_CN, P_H, P_REACH, P_REACH_VAC, P_REST_V, P_WITH_LIPS, P_K_AIR, P_C_AIR, P_OUT_REACH = range(12)
-N_PARAM = 12
+P_MU, P_ROUGH, P_KT, P_CN, P_H, P_REACH, P_REACH_VAC, P_REST_V, P_WITH_LIPS, P_K_AIR, P_C_AIR, P_OUT_REACH, P_LAG = range(13)
+N_PARAM = 13
 
 
 @njit
@@ -874,7 +874,9 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
     """The cup contacts of one impact step (the reduced model's pre-step, kernel).
 
     Updates the body rows ``B`` from the ODE2 coordinates ``q`` and velocities ``v`` (reference
-    coordinates added), evaluates every cup of ``G``/``S`` whose mouth centre is within reach
+    coordinates added; positions predicted to the end of the step, ``q + prm[P_LAG] v`` with
+    ``prm[P_LAG] = theta h``: the loads computed here enter the integrator's equilibrium at
+    ``t + h``, so evaluating them at the start state would lag them one step), evaluates every cup of ``G``/``S`` whose mouth centre is within reach
     (``prm[P_REACH]``, under a vacuum ``prm[P_REACH_VAC]``) with :func:`evaluate_cup`'s kernel,
     accumulates the contact loads on the bodies (``B_FX``, ``B_FY``, ``B_M``, reset here) and
     fills the pneumatic inputs ``vols``, ``gaps``, ``leaks`` and, with the lip table's chamber
@@ -888,13 +890,14 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
     else is evaluated), else 0; the total normal contact force [N]; whether a lip edge is on
     the surface.
     """
+    lag = prm[P_LAG]
     for i in range(B.shape[0]):
         b = B[i]
         i0 = int(b[B_I0])
-        x = b[B_RX] + q[i0]
-        y = b[B_RY] + q[i0 + 1]
-        th = b[B_RTH] + q[i0 + 2]
         vx, vy, om = v[i0], v[i0 + 1], v[i0 + 2]
+        x = b[B_RX] + q[i0] + lag * vx
+        y = b[B_RY] + q[i0 + 1] + lag * vy
+        th = b[B_RTH] + q[i0 + 2] + lag * om
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(th) and math.isfinite(vx + vy + om)):
             return 1, 0.0, False
         b[B_X], b[B_Y], b[B_TH], b[B_VX], b[B_VY], b[B_OM] = x, y, th, vx, vy, om

@@ -317,6 +317,9 @@ class ImpactModel:
         prm[_cup.P_K_AIR] = k_air
         prm[_cup.P_C_AIR] = 2.0 * ct.pad_damping_ratio * math.sqrt(k_air * quad.mass.system / 4.0)
         prm[_cup.P_OUT_REACH] = max(math.hypot(px, py) for px, py in self.outline)
+        # the pre-step loads enter the step's equilibrium at its end (generalized-alpha solves
+        # at t + h): the kernels evaluate them at the predicted end state q + theta h v
+        prm[_cup.P_LAG] = model.solver.load_predictor * self.h
         # chamber compliance: each chamber's volume under its vacuum relative to the cone (lip
         # table), rows refreshed by the kernel every step from the cups' compression
         if self._with_lips and self.cc.tab_vr:

@@ -228,13 +228,16 @@ def test_mechanism_normal_force_rolls_the_wheel_to_the_nearer_cup():
     """Without friction the lower lip edge of a cup tilted by tau touches at
     x = r_w sin(tau) - R cos(tau) from the pivot's vertical: for tau < atan(R/r_w) = 12.9 deg
     the normal force there rolls the wheel towards alignment of this cup, beyond it towards the
-    neighbouring cup (at tau - alpha_w), which then seals."""
+    neighbouring cup (at tau - alpha_w), which then seals. Measured 10 ms after the first
+    contact: -0.12 deg at 8 deg and +0.04 deg at 17 deg (the full ANCF model: -0.116 / +0.054;
+    with the pad damping on the lip before impact-0.6.0 the reduced wheel rolled 5x faster,
+    -0.64 / +0.20)."""
     g = cupmech.load_gripper("md_gripper.toml")
     assert math.degrees(math.atan(cupmech.load_cup().radius / g.wheel.r_w)) == pytest.approx(12.86, abs=0.05)
     d8, _ = _tilt_change(8.0, 0.0)
     d17, r17 = _tilt_change(17.0, 0.0)
-    assert d8 < -0.4          # towards alignment
-    assert d17 > +0.1         # away, towards the neighbour cup
+    assert d8 < -0.06         # towards alignment
+    assert d17 > +0.02        # away, towards the neighbour cup
     assert r17.outcome == "success" and "neg" in r17.cup
 
 

@@ -237,11 +237,19 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         tab_vr=tab[5] if (tab and rl.chamber_volume == "vacuum_table") else (),
     )
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
+    # the lip's own velocity resistance: the silicone's structural damping, the ANCF lip's
+    # stiffness-proportional (Rayleigh) beta = 2 zeta_lip / omega_1 (cupmech.model.lip) on the
+    # reduced lip's stiffness, c_lip = beta k_lip. Before impact-0.6.0 it was the pad damping
+    # 2 zeta sqrt(k_lip m_ref) on a quarter of the system mass (2.2 N s/m, ~300x beta k_lip),
+    # which stalled slow approaches that the ANCF lip lets through.
+    from cupmech.model.lip import lip_section
+
+    c_lip = 2.0 * model.lip.damping_ratio / lip_section(cup).first_frequency() * k_lip
     from dataclasses import replace
 
     ratio = model.contact.holder_stop_stiffness_ratio
     c_rim = damp(rim_k)
-    return replace(consts, c_lip=damp(k_lip), c_trigger=damp(kt), c_rim=c_rim,
+    return replace(consts, c_lip=c_lip, c_trigger=damp(kt), c_rim=c_rim,
                    tip_offset=0.5 * t, stop_depth=model.contact.holder_stop_depth, k_stop=ratio * rim_k, c_stop=c_rim * math.sqrt(ratio))
 
 

@@ -12,9 +12,14 @@ relative impact velocity; ``surface_speed`` is kept in the record for traceabili
 Coupling. Bodies, the wheel joint, the return springs/stops and gravity/thrust are Exudyn items
 integrated implicitly. The cup contacts (lip edges, trigger, holder rim), the airframe outline
 contact, the trigger lever (Eq. 1) and the pneumatic network are evaluated once per step in a
-pre-step function from the state at the start of the step and applied as resultant loads on each
-body (explicit force coupling, first order in h). The contact time scales, sqrt(m/k) with the
-stiffest contact on the lightest body, are > 25 h at the default step, so this is stable. The
+pre-step function and applied as resultant loads on each body (explicit force coupling). The
+loads enter generalized-alpha's equilibrium at the end of the step, so they are evaluated at the
+predicted end state ``q + theta h v`` (``model.solver.load_predictor``, theta = 1 since
+impact-0.6.0): with the start state (theta = 0) they lagged one step, which on the stiff holder
+end stop added energy and changed fast MD impacts from held to peeled at the production step;
+with the predictor the outcome at 2e-4 s agrees with 5e-5 s on 128 of 128 fidelity points (115
+without) and the peak force and the minimum pressure are within 1 % of the converged values;
+quantities driven by the trigger gap converge at first order. The
 pre-step is two compiled kernels over float64 arrays (:func:`cupmech.model.cup.cups_step` before
 the pneumatic step, :func:`cupmech.model.cup.suction_and_outline` after it; the cups' states
 are rows of one array, viewed by :class:`~cupmech.model.cup.CupState`) and the loads handed to

@@ -249,3 +249,41 @@ def test_agreement_reduced_reproduces_full_on_validation_subset():
     a = fa.agreement(rows)
     assert all(r["full_outcome"] != "diverged" for r in rows)
     assert a["outcome_fraction"] >= fa.REQUIRED_AGREEMENT, fa.summarise(rows)["disagreements"]
+
+
+def _tilt_changes(fidelity, phi_e_deg, dv_ys, mu, dv_zs, times):
+    """Rear middle cup's tilt change [deg] (airframe + slider angle) ``times`` after the first
+    contact of an MD impact on a floor (phi_s = 0), friction coefficient ``mu``."""
+    from cupmech.simulate import simulate_impact
+
+    ov = {"surface_glass:contact.mu": mu}
+    if fidelity == "full":
+        ov["model:lip.elements"] = 4
+    r = simulate_impact("md_gripper.toml", phi_s=0.0, dv_ys=dv_ys, dv_zs=dv_zs, phi_e=math.radians(phi_e_deg),
+                        fidelity=fidelity, overrides=ov, record=True)
+    df = r.to_pandas()
+    tilt = df["phi"] + df["slider2"]
+    i0 = df.index[df["normal_force"] > 0][0]
+    out = []
+    for dt in times:
+        i = (df["t"] - (df["t"][i0] + dt)).abs().idxmin()
+        out.append(math.degrees(tilt[i] - tilt[i0]))
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("phi_e_deg, dv_ys, mu, dv_zs, dt", [
+    (8.0, 0.0, 0.0, -0.5, 0.010),     # normal force rolls the wheel towards alignment
+    (17.0, 0.0, 0.0, -0.5, 0.010),    # ... beyond atan(R / r_w) towards the neighbour cup
+    (10.0, 0.6, 0.3, -0.3, 0.025),    # Eq. (2): n_c . nu > 0, friction restores alignment
+    (10.0, -0.6, 0.3, -0.3, 0.025),   # Eq. (2): n_c . nu < 0, friction turns the cup away
+])
+def test_agreement_wheel_roll_matches_the_full_model(phi_e_deg, dv_ys, mu, dv_zs, dt):
+    """The reduced lip's velocity resistance is the lip's own structural damping (impact-0.6.0):
+    the MD wheel then rolls as with the ANCF lips. Measured (reduced / full): -0.12 / -0.116 and
+    +0.039 / +0.054 deg after 10 ms; -5.0 / -5.2 and +3.7 / +3.9 deg after 25 ms (with the pad
+    damping on the lip before: -0.64, +0.20 deg after 10 ms). Tolerance: the same sign and 40 %
+    of the full model's turn, the spread of the small early turns between the lip models."""
+    red, = _tilt_changes("reduced", phi_e_deg, dv_ys, mu, dv_zs, [dt])
+    full, = _tilt_changes("full", phi_e_deg, dv_ys, mu, dv_zs, [dt])
+    assert red * full > 0.0 and abs(red - full) <= 0.4 * abs(full), (red, full)

@@ -59,7 +59,13 @@ sealed cup at its axial compression ``d`` (lip table ``volume_ratio``, e.g. 0.62
 40 kPa), handed to the pneumatic network as a pressure-dependent volume and solved implicitly
 there (:meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`). Against the full
 impact model the option overshoots (minimum pressures 5-10 kPa above the full model's, 91-92 %
-outcome agreement against 96 % with the cone), so it stays off.
+outcome agreement against 94-96 % with the cone), so it stays off. A second option
+(``"lip_section"``, :func:`_section_volume`) applies the full model's own chamber definition to
+the pseudo-rigid lip: the half-sections bounded by the holder face, the lip centre line (root,
+PRB pivot, tip) to its seal line and the surface, revolved by half a turn (Pappus). It holds the
+slab between the lips' centre line and the surface and the splayed lips of a pressed, tilted cup
+as the ANCF chamber does, but the seal line sweeps along the straight link when a lip flattens,
+which makes the nominal impact's metrics converge less cleanly; see ``geometry/model.toml``.
 
 Its opening: a lip edge whose face (undeformed, or steepened by the
 vacuum) stays more than ``roughness_gap`` above the surface leaves a leak; the leak area is
@@ -172,10 +178,22 @@ class CupConstants:
     stop_depth: float = 1.0e-3
     k_stop: float = 0.0
     c_stop: float = 0.0
+    vol_section: bool = False
 
     def rest_volume(self) -> float:
-        """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]."""
+        """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
+        (with ``vol_section``: the lip section's volume, the surface at the lips' outer faces)."""
+        if self.vol_section:
+            return float(_section_volume(_packed(self)[0], 0.0, self.tip_offset, 0.0, -1.0, 0.0, 0.0))
         return self.cone_volume(self.h_l) + self.v_dead
+
+    def open_volume(self) -> float:
+        """Chamber volume [m^3] of the undeformed cup far from any surface: with ``vol_section``
+        the cap of the section volume (mouth closure plus the cylinder under it, which the
+        section volume of an approaching cup meets without a jump), else :meth:`rest_volume`."""
+        if self.vol_section:
+            return float(_section_volume(_packed(self)[0], 0.0, 1.0, 0.0, -1.0, 0.0, 0.0))
+        return self.rest_volume()
 
     def cone_volume(self, h: float) -> float:
         """Volume [m^3] of the truncated cone from the lip root plane over the axial height ``h`` [m]."""
@@ -235,6 +253,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         tab_d=tab[0] if tab else (), tab_n=tab[1] if tab else (), tab_l=tab[2] if tab else (),
         tab_dp=tab[3] if tab else (), tab_e=tab[4] if tab else (),
         tab_vr=tab[5] if (tab and rl.chamber_volume == "vacuum_table") else (),
+        vol_section=rl.chamber_volume == "lip_section",
     )
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
     # the lip's own velocity resistance: the silicone's structural damping, the ANCF lip's
@@ -351,8 +370,8 @@ _C_R_TIP, _C_R0, _C_H_L, _C_ALPHA0, _C_L, _C_RHO, _C_K_B, _C_K_H = 0, 1, 2, 3, 4
 _C_SIN_A0, _C_COS_A0, _C_B_MIN, _C_B_MAX, _C_TIP_OFF, _C_RECESS, _C_T_LIP, _C_V_DEAD = 8, 9, 10, 11, 12, 13, 14, 15
 _C_W_P, _C_C_LIP, _C_K_RIM, _C_C_RIM, _C_K_STOP, _C_C_STOP, _C_STOP_D = 16, 17, 18, 19, 20, 21, 22
 _C_K_TRIG, _C_C_TRIG, _C_EQ_RH, _C_EQ_RS, _C_EQ_K, _C_EQ_R_, _C_EQ_r, _C_EQ_HC = 23, 24, 25, 26, 27, 28, 29, 30
-_C_MOUTH, _C_HAS_TD, _C_HAS_TDP, _C_HAS_TDV = 31, 32, 33, 34
-_N_C = 35
+_C_MOUTH, _C_HAS_TD, _C_HAS_TDP, _C_HAS_TDV, _C_VOL_SECTION = 31, 32, 33, 34, 35
+_N_C = 36
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -390,6 +409,7 @@ def pack_constants(c: CupConstants):
     v[_C_HAS_TD] = 1.0 if c.tab_d else 0.0
     v[_C_HAS_TDP] = 1.0 if c.tab_dp else 0.0
     v[_C_HAS_TDV] = 1.0 if c.tab_vr else 0.0
+    v[_C_VOL_SECTION] = 1.0 if c.vol_section else 0.0
     td = np.array([c.tab_d, c.tab_n, c.tab_l], dtype=np.float64) if c.tab_d else np.zeros((3, 1))
     tp = np.array([c.tab_dp, c.tab_e], dtype=np.float64) if c.tab_dp else np.zeros((2, 1))
     if c.tab_vr:
@@ -416,6 +436,86 @@ def _packed(c: CupConstants):
 def _cone_volume(cst, h):
     r0, r1 = cst[_C_R0], cst[_C_R_TIP]
     return math.pi * h / 3.0 * (r0 * r0 + r0 * r1 + r1 * r1)
+
+
+@njit
+def _pappus_edge(ax0, ay0, nx, ny, x0, y0, x1, y1):
+    """One edge's term of pi * integral of r dA over a polygon (times 6 / pi), r the distance
+    from the axis through (ax0, ay0) along (nx, ny) (the kernel of
+    :func:`cupmech.model.lip._volumes`)."""
+    dxi, dyi = x0 - ax0, y0 - ay0
+    dxj, dyj = x1 - ax0, y1 - ay0
+    ri = abs(dxi * ny - dyi * nx)
+    rj = abs(dxj * ny - dyj * nx)
+    return (ri + rj) * (ri * (dxj * nx + dyj * ny) - rj * (dxi * nx + dyi * ny))
+
+
+@njit
+def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
+    """Chamber volume [m^3] of a reduced cup from its pseudo-rigid lip sections, defined as the
+    full model's (:func:`cupmech.model.lip._chamber_half_volumes`): per side the half-section
+    bounded by the holder face (axis to root), the lip centre line (root, PRB pivot, tip at the
+    deflection ``b0`` / ``b1`` [rad]) to where its outer face first reaches the surface y = 0
+    (else its point nearest to it), the surface to the axis and the axis, revolved by half a
+    turn (Pappus); capped at the mouth closure plus a cylinder of height t/2 + L under the
+    mouth; plus the trigger-cup interior. Mouth centre (Cx, Cy), outward axis (nx, ny)."""
+    ux, uy = -ny, nx
+    r0, h_l, rho, off = cst[_C_R0], cst[_C_H_L], cst[_C_RHO], cst[_C_TIP_OFF]
+    sa0, ca0 = cst[_C_SIN_A0], cst[_C_COS_A0]
+    Lp = cst[_C_L] - rho
+    cap_h = off + cst[_C_L]
+    a0x, a0y = Cx - h_l * nx, Cy - h_l * ny
+    s_hit = -a0y / ny if abs(ny) > 0.1 else -1.0
+    vol = cst[_C_V_DEAD]
+    for k in range(2):
+        sg = 1.0 if k == 0 else -1.0
+        usx, usy = sg * ux, sg * uy
+        ex, ey = sa0 * usx + ca0 * nx, sa0 * usy + ca0 * ny
+        fx, fy = ca0 * usx - sa0 * nx, ca0 * usy - sa0 * ny
+        rx, ry = a0x + r0 * usx, a0y + r0 * usy
+        pvx, pvy = rx + Lp * ex, ry + Lp * ey
+        b = b0 if k == 0 else b1
+        cb, sb = math.cos(b), math.sin(b)
+        tx, ty = pvx + rho * (ex * cb + fx * sb), pvy + rho * (ey * cb + fy * sb)
+        # the lip from the holder face: axis -> root -> pivot -> tip (shared by both polygons)
+        e_rp = _pappus_edge(a0x, a0y, nx, ny, a0x, a0y, rx, ry)
+        e_pt = e_rp + _pappus_edge(a0x, a0y, nx, ny, rx, ry, pvx, pvy)
+        e_all = e_pt + _pappus_edge(a0x, a0y, nx, ny, pvx, pvy, tx, ty)
+        # cap: the whole lip closed on the axis at the mouth, plus the cylinder under the mouth
+        zt = (tx - a0x) * nx + (ty - a0y) * ny
+        mx, my = a0x + zt * nx, a0y + zt * ny
+        acc = e_all + _pappus_edge(a0x, a0y, nx, ny, tx, ty, mx, my) + _pappus_edge(a0x, a0y, nx, ny, mx, my, a0x, a0y)
+        r_e = abs((tx - a0x) * ny - (ty - a0y) * nx)
+        cap = math.pi * abs(acc) / 6.0 + 0.5 * math.pi * r_e * r_e * cap_h
+        # seal line: the first point of root -> pivot -> tip whose outer face reaches the surface
+        gr, gp, gt = ry - off, pvy - off, ty - off
+        if gr <= 0.0:
+            xsx, xsy, acc, lx, ly = rx, ry, e_rp, rx, ry
+        elif gp <= 0.0:
+            lam = gr / (gr - gp)
+            xsx, xsy = rx + lam * (pvx - rx), ry + lam * (pvy - ry)
+            acc, lx, ly = e_rp, rx, ry
+        elif gt <= 0.0 or gt <= gp:
+            lam = gp / (gp - gt) if gt <= 0.0 else 1.0
+            xsx, xsy = pvx + lam * (tx - pvx), pvy + lam * (ty - pvy)
+            acc, lx, ly = e_pt, pvx, pvy
+        else:
+            xsx, xsy, acc, lx, ly = pvx, pvy, e_rp, rx, ry
+        if lx != xsx or ly != xsy:
+            acc += _pappus_edge(a0x, a0y, nx, ny, lx, ly, xsx, xsy)
+        if s_hit > 0.0:
+            hx, hy = a0x + s_hit * nx, a0y + s_hit * ny
+            acc += _pappus_edge(a0x, a0y, nx, ny, xsx, xsy, xsx, 0.0)
+            acc += _pappus_edge(a0x, a0y, nx, ny, xsx, 0.0, hx, hy)
+            acc += _pappus_edge(a0x, a0y, nx, ny, hx, hy, a0x, a0y)
+        else:
+            z = (xsx - a0x) * nx + (xsy - a0y) * ny
+            hx, hy = a0x + z * nx, a0y + z * ny
+            acc += _pappus_edge(a0x, a0y, nx, ny, xsx, xsy, hx, hy)
+            acc += _pappus_edge(a0x, a0y, nx, ny, hx, hy, a0x, a0y)
+        v = math.pi * abs(acc) / 6.0
+        vol += v if v < cap else cap
+    return vol
 
 
 @njit
@@ -596,8 +696,11 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         reach_p = 2.0 * rho * math.sin(-0.5 * b_free)
     else:
         b_free = reach_p = 0.0
+    vol_section = with_lips and cst[_C_VOL_SECTION] != 0.0
     if t0p >= reach_p and t0m >= reach_p and qy >= 0.0 and rbase - abs(drim) >= tl:
         # fast path: nothing touches
+        if vol_section:
+            s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_free, b_free)
         _release_contacts(s)
         e0 = t0p <= rough
         e1 = t0m <= rough
@@ -613,6 +716,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     Lp = L - rho
     b_max = cst[_C_B_MAX]
     k_rim, c_rim = cst[_C_K_RIM], cst[_C_C_RIM]
+    b_side0 = b_side1 = b_free         # the lips' deflections for the section volume
     for k in range(2):
         sg = 1.0 if k == 0 else -1.0
         usx, usy = sg * ux, sg * uy
@@ -666,6 +770,10 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 b = b_free
             if b > b_max:
                 b = b_max
+            if k == 0:
+                b_side0 = b
+            else:
+                b_side1 = b
             cb, sb = math.cos(b), math.sin(b)
             fx = ca0 * usx - sa0 * nx
             tx = px + rho * (ex * cb + fx * sb)
@@ -769,6 +877,8 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         s[S_DELTA] = 0.0
     s[S_SEALED] = 1.0 if (s[S_EDGE0] != 0.0 and s[S_EDGE1] != 0.0) else 0.0
     s[S_F_NORMAL] = Fn
+    if vol_section:
+        s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_side0, b_side1)
     return Fx, Fy, M, Fn
 
 

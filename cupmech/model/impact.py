@@ -273,7 +273,7 @@ class ImpactModel:
         self.bodies = bodies
         self.cups = []
         ib = 1
-        v0 = self.cc.rest_volume()
+        v0 = self.cc.open_volume()
         n_cups = sum(len(gh.mounts) for gh in self.grippers)
         # the state of all cups, one row each, shared by the step kernel and the CupState views
         self._S = np.zeros((n_cups, _cup.N_STATE))

@@ -1,0 +1,88 @@
+"""Chamber volume of the reduced cup with ``model.reduced_lip.chamber_volume = "lip_section"``.
+
+* ``test_closed_form_*``: the section volume of an undeformed cup against the frustum and slab it
+  reduces to;
+* ``test_definition_*``: the same chamber definition as the full model's ANCF lips
+  (:func:`cupmech.model.lip._chamber_half_volumes`), on straight lips sampled as the full model
+  samples its centre lines (no Exudyn needed).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import cupmech
+from cupmech.model.cup import _packed, _section_volume, cup_constants
+
+
+def _model(kind):
+    m = cupmech.load_model_params()
+    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_volume": kind})})
+
+
+@pytest.fixture(scope="module")
+def cc():
+    return cup_constants(cupmech.load_cup(), _model("lip_section"), m_ref=0.945 / 4.0)
+
+
+@pytest.mark.parametrize("height", [0.0005, 0.0015, 0.004])
+def test_closed_form_aligned_cup_above_the_surface(cc, height):
+    """Undeformed aligned cup, lip centre-line tips ``height`` above the surface (outer faces
+    ``height - t/2`` above it): the truncated cone of the lip from root to tip plus the trigger
+    interior plus the disc of air under the mouth, pi R_tip^2 height."""
+    cone = math.pi * cc.h_l / 3.0 * (cc.r0**2 + cc.r0 * cc.R_tip + cc.R_tip**2)
+    want = cone + cc.v_dead + math.pi * cc.R_tip**2 * height
+    got = _section_volume(_packed(cc)[0], 0.0, height, 0.0, -1.0, 0.0, 0.0)
+    assert got == pytest.approx(want, rel=1e-12)
+
+
+def test_closed_form_rest_and_open_volumes(cc):
+    """rest_volume: the outer faces on the surface (slab t/2 under the mouth, +12.5 % on the
+    cone: the ANCF chamber's excess at rest); open_volume: the cap, a cylinder t/2 + L under the
+    mouth, which the section volume of an approaching cup reaches without a jump."""
+    cone = cup_constants(cupmech.load_cup(), _model("cone"), m_ref=0.945 / 4.0)
+    slab = math.pi * cc.R_tip**2 * cc.tip_offset
+    assert cc.rest_volume() == pytest.approx(cone.rest_volume() + slab, rel=1e-12)
+    assert cc.open_volume() == pytest.approx(cone.rest_volume() + math.pi * cc.R_tip**2 * (cc.tip_offset + cc.L), rel=1e-12)
+    cst = _packed(cc)[0]
+    h_cap = cc.tip_offset + cc.L
+    assert _section_volume(cst, 0.0, h_cap - 1e-6, 0.0, -1.0, 0.0, 0.0) == pytest.approx(cc.open_volume(), rel=1e-3)
+    assert _section_volume(cst, 0.0, 2.0 * h_cap, 0.0, -1.0, 0.0, 0.0) == pytest.approx(cc.open_volume(), rel=1e-12)
+
+
+def _full_definition(cc, Cx, Cy, nx, ny, m=33):
+    """The full model's chamber volume of two straight (undeformed) lip sides, sampled at m
+    points from root to tip: :func:`cupmech.model.lip._chamber_half_volumes` plus the trigger
+    interior."""
+    from cupmech.model.lip import _chamber_half_volumes
+
+    ux, uy = -ny, nx
+    a0 = np.array([Cx - cc.h_l * nx, Cy - cc.h_l * ny])
+    ax = np.array([nx, ny])
+    pos, a0s, axs = [], [], []
+    for sg in (1.0, -1.0):
+        us = sg * np.array([ux, uy])
+        e = math.sin(cc.alpha0) * us + math.cos(cc.alpha0) * ax
+        root = a0 + cc.r0 * us
+        pos.append(root[None, :] + np.linspace(0.0, cc.L, m)[:, None] * e[None, :])
+        a0s.append(a0)
+        axs.append(ax)
+    v = _chamber_half_volumes(np.array(pos), np.array(a0s), np.array(axs), np.zeros(2), np.array([0.0, 1.0]),
+                              cc.tip_offset, cc.tip_offset + cc.L)
+    return float(v.sum()) + cc.v_dead
+
+
+@pytest.mark.parametrize("tilt_deg", [0.0, 8.0, 20.0])
+@pytest.mark.parametrize("depth", [-2.0e-3, 0.0, 1.0e-3, 2.5e-3])
+def test_definition_matches_the_full_models_chamber(cc, tilt_deg, depth):
+    """Straight lips of a cup tilted by ``tilt_deg``, its mouth centre ``depth`` below the
+    surface (a lip edge crossing the surface: the reduced lip would bend, here both keep the
+    undeformed shape so that only the volume definition is compared)."""
+    t = math.radians(tilt_deg)
+    nx, ny = math.sin(t), -math.cos(t)
+    Cy = cc.tip_offset - depth
+    got = _section_volume(_packed(cc)[0], 0.0, Cy, nx, ny, 0.0, 0.0)
+    assert got == pytest.approx(_full_definition(cc, 0.0, Cy, nx, ny), rel=1e-9)

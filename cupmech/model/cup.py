@@ -61,11 +61,12 @@ there (:meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`). Agains
 impact model the option overshoots (minimum pressures 5-10 kPa above the full model's, 91-92 %
 outcome agreement against 94-96 % with the cone), so it stays off. A second option
 (``"lip_section"``, :func:`_section_volume`) applies the full model's own chamber definition to
-the pseudo-rigid lip: the half-sections bounded by the holder face, the lip centre line (root,
-PRB pivot, tip) to its seal line and the surface, revolved by half a turn (Pappus). It holds the
-slab between the lips' centre line and the surface and the splayed lips of a pressed, tilted cup
-as the ANCF chamber does, but the seal line sweeps along the straight link when a lip flattens,
-which makes the nominal impact's metrics converge less cleanly; see ``geometry/model.toml``.
+the pseudo-rigid lip: the half-sections bounded by the holder face, the lip centre line (a
+quadratic Bezier from root to tip with the PRB pivot as control point) to its seal line and the
+surface, revolved by half a turn (Pappus). It holds the slab between the lips' centre line and
+the surface and the splayed lips of a pressed, tilted cup as the ANCF chamber does, but the
+nominal impact's metrics stop converging under step refinement with it; see
+``geometry/model.toml``.
 
 Its opening: a lip edge whose face (undeformed, or steepened by the
 vacuum) stays more than ``roughness_gap`` above the surface leaves a leak; the leak area is
@@ -450,12 +451,17 @@ def _pappus_edge(ax0, ay0, nx, ny, x0, y0, x1, y1):
     return (ri + rj) * (ri * (dxj * nx + dyj * ny) - rj * (dxi * nx + dyi * ny))
 
 
+#: samples of a lip side's centre line in the section volume
+_N_SEC = 8
+
+
 @njit
 def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
     """Chamber volume [m^3] of a reduced cup from its pseudo-rigid lip sections, defined as the
     full model's (:func:`cupmech.model.lip._chamber_half_volumes`): per side the half-section
-    bounded by the holder face (axis to root), the lip centre line (root, PRB pivot, tip at the
-    deflection ``b0`` / ``b1`` [rad]) to where its outer face first reaches the surface y = 0
+    bounded by the holder face (axis to root), the lip centre line (the quadratic Bezier from
+    the root to the tip at the deflection ``b0`` / ``b1`` [rad] with the PRB pivot as control
+    point, sampled like the ANCF lip) to where its outer face first reaches the surface y = 0
     (else its point nearest to it), the surface to the axis and the axis, revolved by half a
     turn (Pappus); capped at the mouth closure plus a cylinder of height t/2 + L under the
     mouth; plus the trigger-cup interior. Mouth centre (Cx, Cy), outward axis (nx, ny)."""
@@ -477,32 +483,42 @@ def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
         b = b0 if k == 0 else b1
         cb, sb = math.cos(b), math.sin(b)
         tx, ty = pvx + rho * (ex * cb + fx * sb), pvy + rho * (ey * cb + fy * sb)
-        # the lip from the holder face: axis -> root -> pivot -> tip (shared by both polygons)
-        e_rp = _pappus_edge(a0x, a0y, nx, ny, a0x, a0y, rx, ry)
-        e_pt = e_rp + _pappus_edge(a0x, a0y, nx, ny, rx, ry, pvx, pvy)
-        e_all = e_pt + _pappus_edge(a0x, a0y, nx, ny, pvx, pvy, tx, ty)
-        # cap: the whole lip closed on the axis at the mouth, plus the cylinder under the mouth
+        # the lip's centre line: the quadratic Bezier root -> tip with the PRB pivot as control
+        # point (clamped along the undeformed lip at the root, along the pivot-tip link at the
+        # tip), sampled at _N_SEC + 1 points; cap: the whole lip closed on the axis at the mouth
+        # plus the cylinder under the mouth
         zt = (tx - a0x) * nx + (ty - a0y) * ny
         mx, my = a0x + zt * nx, a0y + zt * ny
-        acc = e_all + _pappus_edge(a0x, a0y, nx, ny, tx, ty, mx, my) + _pappus_edge(a0x, a0y, nx, ny, mx, my, a0x, a0y)
         r_e = abs((tx - a0x) * ny - (ty - a0y) * nx)
-        cap = math.pi * abs(acc) / 6.0 + 0.5 * math.pi * r_e * r_e * cap_h
-        # seal line: the first point of root -> pivot -> tip whose outer face reaches the surface
-        gr, gp, gt = ry - off, pvy - off, ty - off
-        if gr <= 0.0:
-            xsx, xsy, acc, lx, ly = rx, ry, e_rp, rx, ry
-        elif gp <= 0.0:
-            lam = gr / (gr - gp)
-            xsx, xsy = rx + lam * (pvx - rx), ry + lam * (pvy - ry)
-            acc, lx, ly = e_rp, rx, ry
-        elif gt <= 0.0 or gt <= gp:
-            lam = gp / (gp - gt) if gt <= 0.0 else 1.0
-            xsx, xsy = pvx + lam * (tx - pvx), pvy + lam * (ty - pvy)
-            acc, lx, ly = e_pt, pvx, pvy
-        else:
-            xsx, xsy, acc, lx, ly = pvx, pvy, e_rp, rx, ry
-        if lx != xsx or ly != xsy:
-            acc += _pappus_edge(a0x, a0y, nx, ny, lx, ly, xsx, xsy)
+        acc_cap = _pappus_edge(a0x, a0y, nx, ny, a0x, a0y, rx, ry)
+        acc = acc_cap
+        lx, ly, lg = rx, ry, ry - off
+        sealed = lg <= 0.0
+        xsx, xsy, best = rx, ry, lg
+        acc_best = acc
+        for i in range(1, _N_SEC + 1):
+            u = i / _N_SEC
+            w0, w1, w2 = (1.0 - u) * (1.0 - u), 2.0 * u * (1.0 - u), u * u
+            qx = w0 * rx + w1 * pvx + w2 * tx
+            qy = w0 * ry + w1 * pvy + w2 * ty
+            acc_cap += _pappus_edge(a0x, a0y, nx, ny, lx, ly, qx, qy)
+            g = qy - off
+            if not sealed:
+                if g <= 0.0:
+                    # seal line: the outer face reaches the surface between the two samples
+                    lam = lg / (lg - g)
+                    xsx, xsy = lx + lam * (qx - lx), ly + lam * (qy - ly)
+                    acc += _pappus_edge(a0x, a0y, nx, ny, lx, ly, xsx, xsy)
+                    sealed = True
+                else:
+                    acc += _pappus_edge(a0x, a0y, nx, ny, lx, ly, qx, qy)
+                    if g < best:
+                        best, xsx, xsy, acc_best = g, qx, qy, acc
+            lx, ly, lg = qx, qy, g
+        acc_cap += _pappus_edge(a0x, a0y, nx, ny, tx, ty, mx, my) + _pappus_edge(a0x, a0y, nx, ny, mx, my, a0x, a0y)
+        cap = math.pi * abs(acc_cap) / 6.0 + 0.5 * math.pi * r_e * r_e * cap_h
+        if not sealed:
+            acc = acc_best           # closed at the lip's point nearest to the surface
         if s_hit > 0.0:
             hx, hy = a0x + s_hit * nx, a0y + s_hit * ny
             acc += _pappus_edge(a0x, a0y, nx, ny, xsx, xsy, xsx, 0.0)

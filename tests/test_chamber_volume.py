@@ -86,3 +86,24 @@ def test_definition_matches_the_full_models_chamber(cc, tilt_deg, depth):
     Cy = cc.tip_offset - depth
     got = _section_volume(_packed(cc)[0], 0.0, Cy, nx, ny, 0.0, 0.0)
     assert got == pytest.approx(_full_definition(cc, 0.0, Cy, nx, ny), rel=1e-9)
+
+
+@pytest.mark.parametrize("tilt_deg", [0.0, 20.0, 35.0, 60.0])
+def test_definition_is_continuous_in_the_pose(cc, tilt_deg):
+    """The volume varies continuously with the cup's height and tilt, also where a lip lies
+    parallel to the surface (tilt = 90 deg - cone angle, 35 deg for the SS-Cup: closing a free
+    lip at its lowest point, as the ANCF read-out does, jumps there by ~700 mm^3, and the open
+    chamber's pressure then rang step by step) and from far above down to a pressed edge: no
+    change larger than 25 mm^3 between heights 10 um apart or tilts 0.01 deg apart (the smooth
+    slopes are ~7 mm^3 there: the mouth area times 10 um)."""
+    cst = _packed(cc)[0]
+    base = math.radians(tilt_deg)
+    for Cy in np.linspace(0.03, -0.002, 321):
+        vs = []
+        for dt in (-1e-4, 0.0, 1e-4):
+            t = base + math.radians(dt * 100.0)
+            vs.append(_section_volume(cst, 0.0, Cy, math.sin(t), -math.cos(t), 0.0, 0.0))
+        assert max(vs) - min(vs) < 25e-9, (Cy, vs)
+    ys = np.linspace(0.03, -0.002, 3201)
+    v = np.array([_section_volume(cst, 0.0, y, math.sin(base), -math.cos(base), 0.0, 0.0) for y in ys])
+    assert np.max(np.abs(np.diff(v))) < 25e-9, np.max(np.abs(np.diff(v)))

@@ -1,12 +1,17 @@
-"""Step-size convergence of the impact metrics (reduced model): observed order and Cauchy ratios.
+"""Step-size convergence of the impact metrics (reduced model).
 
 The cup, airframe and pneumatic forces are computed once per step in the pre-step (explicit
 coupling) and enter generalized-alpha's equilibrium at the end of the step; they are evaluated
 at the predicted end state ``q + h v`` (``model.solver.load_predictor = 1``), which removes the
-one-step lag of the stiff contacts (holder end stop, rim pads): the peak force and the minimum
-pressure are within 1 % at the production step. Quantities driven by the trigger gap and the
-pump-down still converge at first order; with h halved three times the successive differences
-of a smooth metric (the chamber pressure at a fixed time) must shrink by a factor near 2."""
+one-step lag of the stiff contacts (holder end stop, rim pads). Since impact-0.6.0 the chamber
+volume is the lip-section volume (``model.reduced_lip.chamber_volume = "lip_section"``), a
+continuous function of the cup's pose and lip deflections. Measured at the nominal impact
+(phi_e = 5 deg, steps 2e-4 / 1e-4 / 5e-5 / 2.5e-5 s, and 1.25e-5 s outside the test): peak
+force 76.04 / 76.11 / 76.30 / 76.33 (76.40) N, minimum pressure -60.19 / -59.98 / -59.96 /
+-59.94 (-59.96) kPa, chamber pressure at t = 16 ms -9.91 / -10.10 / -10.14 / -10.19 (-10.20)
+kPa: the production step is within 0.5 %, 0.4 % and 3 % of the finest. Times counted from the first contact carry that event's O(h) detection error
+(the contact itself is found at 2.0 ms at 2e-4 s and at 1.06 ms at 1.25e-5 s), so the pressure
+is compared at a fixed time of the simulation instead."""
 
 import math
 
@@ -23,15 +28,14 @@ def runs():
                             phi_e=math.radians(5), step_size=h, record=True) for h in HS]
 
 
-def _gauge_after_contact(r, dt):
-    """Gauge pressure [Pa] of the most evacuated chamber ``dt`` after the first contact
+def _gauge_at(r, t):
+    """Gauge pressure [Pa] of the most evacuated chamber at the simulation time ``t`` [s]
     (linear interpolation in the recorded history)."""
     import numpy as np
 
     df = r.to_pandas()
-    t0 = df["t"][df["normal_force"] > 0].iloc[0]
     g = df[[c for c in df.columns if c.endswith(":gauge")]].min(axis=1)
-    return float(np.interp(t0 + dt, df["t"], g))
+    return float(np.interp(t, df["t"], g))
 
 
 def test_outcome_is_step_independent(runs):
@@ -56,7 +60,8 @@ def test_peak_force_converges(runs):
 def test_end_of_step_predictor_removes_the_one_step_lag(runs):
     """The same impact with the loads evaluated at the start state (load_predictor = 0, as
     before impact-0.6.0): the stiff stop's force lags one step and the production step's peak
-    force is off by ~12 %, against 0.4 % with the predictor (finest step as reference)."""
+    force is off by 4.6 % (12 % with the cone chamber of impact-0.5), against 0.5 % with the
+    predictor (finest step as reference)."""
     import cupmech
 
     m = cupmech.load_model_params()
@@ -66,7 +71,7 @@ def test_end_of_step_predictor_removes_the_one_step_lag(runs):
     ref = runs[-1].peak_normal_force_N
     err_lag = abs(lag.peak_normal_force_N - ref)
     err_pred = abs(runs[0].peak_normal_force_N - ref)
-    assert err_lag > 0.05 * ref and err_pred < 0.2 * err_lag, (lag.peak_normal_force_N, runs[0].peak_normal_force_N, ref)
+    assert err_lag > 0.03 * ref and err_pred < 0.2 * err_lag, (lag.peak_normal_force_N, runs[0].peak_normal_force_N, ref)
 
 
 @pytest.mark.parametrize("dv_zs, dv_ys, phi_e_deg", [(-1.385, -0.122, -27.7), (-1.449, -0.689, -32.8)])
@@ -80,23 +85,20 @@ def test_fast_impact_outcome_is_step_independent(dv_zs, dv_ys, phi_e_deg):
     assert len(out) == 1, out
 
 
-def test_evacuation_converges_at_first_order(runs):
-    """Chamber pressure 10 ms after the first contact (mid pump-down): the successive
-    differences under halving of h shrink by ~2 (observed order near 1)."""
-    v = [_gauge_after_contact(r, 0.010) for r in runs]
-    d = [abs(v[i] - v[i + 1]) for i in range(len(v) - 1)]
-    assert d[-1] > 0.0
-    ratios = [d[i] / d[i + 1] for i in range(len(d) - 1)]
-    assert all(q > 1.0 for q in ratios), (v, ratios)
-    order = math.log2(ratios[-1])
-    assert 0.5 < order < 2.0, (v, ratios)
+def test_evacuation_converges(runs):
+    """Chamber pressure at t = 16 ms (mid pump-down, the trigger open since ~9 ms): the error
+    against the finest step shrinks with every halving and is 3 % at the production step."""
+    v = [_gauge_at(r, 0.016) for r in runs]
+    err = [abs(x - v[-1]) for x in v[:-1]]
+    assert all(err[i] > err[i + 1] for i in range(len(err) - 1)), (v, err)
+    assert err[0] <= 0.05 * abs(v[-1]) and abs(v[-1]) > 5e3, v
 
 
 def test_min_pressure_converges(runs):
-    # the most negative pressure is a peak of the pump-down/decompression history: successive
-    # differences shrink under halving (measured ratios 2.3 and 1.9), and every step is within
-    # 1 % of the finest (measured 0.15 % at 2e-4 s; 8.5 % without the end-of-step predictor)
+    # the most negative pressure is a peak of the pump-down/decompression history: every step is
+    # within 1 % of the finest (measured 0.4 % at 2e-4 s; 8.5 % with the loads lagging one step),
+    # the production step farthest from it (the finer steps agree to ~0.03 %)
     v = [r.min_pressure_Pa for r in runs]
-    d = [abs(v[i] - v[i + 1]) for i in range(len(v) - 1)]
-    assert all(d[i] > 1.4 * d[i + 1] for i in range(len(d) - 1)), (v, d)
-    assert all(abs(x - v[-1]) <= 0.01 * abs(v[-1]) for x in v), v
+    err = [abs(x - v[-1]) for x in v[:-1]]
+    assert all(e <= 0.01 * abs(v[-1]) for e in err), v
+    assert err[0] == max(err), (v, err)

@@ -306,7 +306,7 @@ class ModelSolver(_Section):
 class ModelReducedLip(_Section):
     law: Literal["ancf_table", "prb"] = "ancf_table"
     table: str = "reduced_lip_table.toml"
-    chamber_volume: Literal["vacuum_table", "cone", "lip_section"] = "cone"
+    chamber_volume: Literal["vacuum_table", "cone", "lip_section"] = "lip_section"
 
 
 class ModelParams(_Design):

@@ -51,21 +51,20 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
   and the holder's end stop ``model.contact.holder_stop_depth`` below the surface (``k_stop``,
   frictionless), shared with the full model.
 
-The chamber is the truncated cone between the holder root plane and the surface plus the
-trigger-cup interior (``model.reduced_lip.chamber_volume = "cone"``, the default). As an option
-(``"vacuum_table"``) it gives way to its own vacuum: the atmosphere bends the skirt into the
-chamber, so its volume is the cone's times the ANCF lips' ratio ``V(d, dp) / V(d, 0)`` of a
-sealed cup at its axial compression ``d`` (lip table ``volume_ratio``, e.g. 0.62 at 1 mm and
-40 kPa), handed to the pneumatic network as a pressure-dependent volume and solved implicitly
-there (:meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`). Against the full
-impact model the option overshoots (minimum pressures 5-10 kPa above the full model's, 91-92 %
-outcome agreement against 94-96 % with the cone), so it stays off. A second option
-(``"lip_section"``, :func:`_section_volume`) applies the full model's own chamber definition to
-the pseudo-rigid lip: the half-sections bounded by the holder face, the lip centre line (a
+The chamber (``model.reduced_lip.chamber_volume = "lip_section"``, the default since
+impact-0.7.0, :func:`_section_volume`) is defined as the full model's ANCF chamber, on the
+pseudo-rigid lip: per side the half-section bounded by the holder face, the lip centre line (a
 quadratic Bezier from root to tip with the PRB pivot as control point) to its seal line and the
-surface, revolved by half a turn (Pappus). It holds the slab between the lips' centre line and
-the surface and the splayed lips of a pressed, tilted cup as the ANCF chamber does, but the
-nominal impact's metrics stop converging under step refinement with it; see
+surface, revolved by half a turn (Pappus), capped at the mouth closure, plus the trigger-cup
+interior. It holds the slab between the lips' centre line and the surface and the splayed lips
+of a pressed, tilted cup as the ANCF chamber does. Options: ``"cone"``, the truncated cone
+between the holder root plane and the surface (impact-0.4 .. 0.6), and ``"vacuum_table"``, the
+cone giving way to its own vacuum: the atmosphere bends the skirt into the chamber, so its
+volume is the cone's times the ANCF lips' ratio ``V(d, dp) / V(d, 0)`` of a sealed cup at its
+axial compression ``d`` (lip table ``volume_ratio``, e.g. 0.62 at 1 mm and 40 kPa), handed to
+the pneumatic network as a pressure-dependent volume and solved implicitly there
+(:meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`); against the full impact
+model it overshoots (minimum pressures 5-10 kPa above the full model's). Figures in
 ``geometry/model.toml``.
 
 Its opening: a lip edge whose face (undeformed, or steepened by the
@@ -461,8 +460,9 @@ def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
     full model's (:func:`cupmech.model.lip._chamber_half_volumes`): per side the half-section
     bounded by the holder face (axis to root), the lip centre line (the quadratic Bezier from
     the root to the tip at the deflection ``b0`` / ``b1`` [rad] with the PRB pivot as control
-    point, sampled like the ANCF lip) to where its outer face first reaches the surface y = 0
-    (else its point nearest to it), the surface to the axis and the axis, revolved by half a
+    point) to where its outer face first reaches the surface y = 0 (found exactly on the
+    quadratic; a lip not touching is closed at its edge, where the full model takes its lowest
+    sample), the surface to the axis and the axis, revolved by half a
     turn (Pappus); capped at the mouth closure plus a cylinder of height t/2 + L under the
     mouth; plus the trigger-cup interior. Mouth centre (Cx, Cy), outward axis (nx, ny)."""
     ux, uy = -ny, nx
@@ -485,40 +485,58 @@ def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
         tx, ty = pvx + rho * (ex * cb + fx * sb), pvy + rho * (ey * cb + fy * sb)
         # the lip's centre line: the quadratic Bezier root -> tip with the PRB pivot as control
         # point (clamped along the undeformed lip at the root, along the pivot-tip link at the
-        # tip), sampled at _N_SEC + 1 points; cap: the whole lip closed on the axis at the mouth
-        # plus the cylinder under the mouth
+        # tip). Its outer-face gap g(u) = A u^2 + B u + G0 is quadratic in the parameter u: the
+        # seal line is its first root in [0, 1] (it moves continuously with the lip)
+        qa = ry - 2.0 * pvy + ty
+        qb = 2.0 * (pvy - ry)
+        g0 = ry - off
+        u_end = -1.0
+        if g0 <= 0.0:
+            u_end = 0.0
+        elif abs(qa) < 1e-12:
+            if qb < 0.0 and -g0 / qb <= 1.0:
+                u_end = -g0 / qb
+        else:
+            disc = qb * qb - 4.0 * qa * g0
+            if disc >= 0.0:
+                sq = math.sqrt(disc)
+                u1, u2 = (-qb - sq) / (2.0 * qa), (-qb + sq) / (2.0 * qa)
+                if u1 > u2:
+                    u1, u2 = u2, u1
+                if 0.0 <= u1 <= 1.0:
+                    u_end = u1
+                elif 0.0 <= u2 <= 1.0:
+                    u_end = u2
+        if u_end < 0.0:
+            # not touching: closed at the edge (the ANCF read-out closes at the lowest sample,
+            # which jumps between root and edge when a lip lies parallel to the surface, as the
+            # high side of a cup tilted by the lip's cone angle complement does)
+            u_end = 1.0
+        # cap: the whole lip closed on the axis at the mouth plus the cylinder under the mouth
         zt = (tx - a0x) * nx + (ty - a0y) * ny
         mx, my = a0x + zt * nx, a0y + zt * ny
         r_e = abs((tx - a0x) * ny - (ty - a0y) * nx)
         acc_cap = _pappus_edge(a0x, a0y, nx, ny, a0x, a0y, rx, ry)
         acc = acc_cap
-        lx, ly, lg = rx, ry, ry - off
-        sealed = lg <= 0.0
-        xsx, xsy, best = rx, ry, lg
-        acc_best = acc
+        lx, ly = rx, ry
+        kx, ky = rx, ry
         for i in range(1, _N_SEC + 1):
             u = i / _N_SEC
             w0, w1, w2 = (1.0 - u) * (1.0 - u), 2.0 * u * (1.0 - u), u * u
             qx = w0 * rx + w1 * pvx + w2 * tx
             qy = w0 * ry + w1 * pvy + w2 * ty
             acc_cap += _pappus_edge(a0x, a0y, nx, ny, lx, ly, qx, qy)
-            g = qy - off
-            if not sealed:
-                if g <= 0.0:
-                    # seal line: the outer face reaches the surface between the two samples
-                    lam = lg / (lg - g)
-                    xsx, xsy = lx + lam * (qx - lx), ly + lam * (qy - ly)
-                    acc += _pappus_edge(a0x, a0y, nx, ny, lx, ly, xsx, xsy)
-                    sealed = True
-                else:
-                    acc += _pappus_edge(a0x, a0y, nx, ny, lx, ly, qx, qy)
-                    if g < best:
-                        best, xsx, xsy, acc_best = g, qx, qy, acc
-            lx, ly, lg = qx, qy, g
+            lx, ly = qx, qy
+            # the chamber's lip: the same number of samples up to u_end
+            u = u_end * i / _N_SEC
+            w0, w1, w2 = (1.0 - u) * (1.0 - u), 2.0 * u * (1.0 - u), u * u
+            qx = w0 * rx + w1 * pvx + w2 * tx
+            qy = w0 * ry + w1 * pvy + w2 * ty
+            acc += _pappus_edge(a0x, a0y, nx, ny, kx, ky, qx, qy)
+            kx, ky = qx, qy
         acc_cap += _pappus_edge(a0x, a0y, nx, ny, tx, ty, mx, my) + _pappus_edge(a0x, a0y, nx, ny, mx, my, a0x, a0y)
         cap = math.pi * abs(acc_cap) / 6.0 + 0.5 * math.pi * r_e * r_e * cap_h
-        if not sealed:
-            acc = acc_best           # closed at the lip's point nearest to the surface
+        xsx, xsy = kx, ky
         if s_hit > 0.0:
             hx, hy = a0x + s_hit * nx, a0y + s_hit * ny
             acc += _pappus_edge(a0x, a0y, nx, ny, xsx, xsy, xsx, 0.0)
@@ -658,6 +676,29 @@ def _release_contacts(s):
 
 
 @njit
+def _free_angle(cst, tab_d, tab_p, dp):
+    """``(b_free, m_p)``: the free equilibrium angle [rad] (<= 0, steepened) of a lip edge under
+    the chamber vacuum ``dp`` [Pa] and the pressure moment [N m] of the PRB law (0 with the
+    ANCF reach table)."""
+    if dp <= 0.0:
+        return 0.0, 0.0
+    rho, a0, b_min = cst[_C_RHO], cst[_C_ALPHA0], cst[_C_B_MIN]
+    if cst[_C_HAS_TDP] != 0.0:
+        # the ANCF lip's free axial reach under the vacuum (table), as a PRB steepening
+        np_ = tab_p.shape[1]
+        e = _interp(tab_p[0], tab_p[1], dp) if dp < tab_p[0, np_ - 1] else tab_p[1, np_ - 1]
+        ca = cst[_C_COS_A0] + e / rho
+        b_free = (math.acos(ca) if ca < 1.0 else 0.0) - a0
+        if b_free < b_min:
+            b_free = b_min
+        return b_free, 0.0
+    # pressure moment about the PRB pivot; with an ANCF table (no reach table), the one whose
+    # tip share at rest is the table's dp w l(0)
+    m_p = dp * cst[_C_W_P] * (tab_d[2, 0] * rho * cst[_C_SIN_A0] if cst[_C_HAS_TD] != 0.0 else 0.5 * rho * rho)
+    return _free_lip_angle(cst, m_p), m_p
+
+
+@njit
 def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, kt, ct, cn, rough, dt, with_lips):
     """The kernel of :func:`evaluate_cup` on the packed constants and the state row ``s``."""
     ux, uy = -ny, nx
@@ -694,24 +735,8 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     # vacuum-loaded lips: free equilibrium angle b_free <= 0 (steepened) and the largest
     # distance its tip moves from the rest position, the chord 2 rho sin(|b_free| / 2)
     dp = s[S_DP] if with_lips else 0.0
-    m_p = 0.0
-    if dp > 0.0:
-        if cst[_C_HAS_TDP] != 0.0:
-            # the ANCF lip's free axial reach under the vacuum (table), as a PRB steepening
-            np_ = tab_p.shape[1]
-            e = _interp(tab_p[0], tab_p[1], dp) if dp < tab_p[0, np_ - 1] else tab_p[1, np_ - 1]
-            ca = ca0 + e / rho
-            b_free = (math.acos(ca) if ca < 1.0 else 0.0) - a0
-            if b_free < b_min:
-                b_free = b_min
-        else:
-            # pressure moment about the PRB pivot; with an ANCF table (no reach table), the
-            # one whose tip share at rest is the table's dp w l(0)
-            m_p = dp * w_p * (tab_d[2, 0] * rho * sa0 if has_td else 0.5 * rho * rho)
-            b_free = _free_lip_angle(cst, m_p)
-        reach_p = 2.0 * rho * math.sin(-0.5 * b_free)
-    else:
-        b_free = reach_p = 0.0
+    b_free, m_p = _free_angle(cst, tab_d, tab_p, dp)
+    reach_p = 2.0 * rho * math.sin(-0.5 * b_free) if dp > 0.0 else 0.0
     vol_section = with_lips and cst[_C_VOL_SECTION] != 0.0
     if t0p >= reach_p and t0m >= reach_p and qy >= 0.0 and rbase - abs(drim) >= tl:
         # fast path: nothing touches
@@ -1063,8 +1088,16 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
                 s[S_EDGE0] = s[S_EDGE1] = s[S_SEALED] = 0.0
                 s[S_F_TRIG] = s[S_DELTA] = s[S_F_NORMAL] = 0.0
             s[S_GAP0] = s[S_GAP1] = Cy
-            s[S_VOLUME] = rest_v
-            vols[j] = rest_v
+            v_far = rest_v
+            if with_lips and cst[_C_VOL_SECTION] != 0.0:
+                # the section volume is the mouth cap here for an aligned cup, but a tilted
+                # cup's air column can be shorter: the same formula on both sides of the reach
+                nx = c * g[G_NX] - sn * g[G_NY]
+                ny = sn * g[G_NX] + c * g[G_NY]
+                bf = _free_angle(cst, tab_d, tab_p, s[S_DP])[0]
+                v_far = _section_volume(cst, Cx, Cy, nx, ny, bf, bf)
+            s[S_VOLUME] = v_far
+            vols[j] = v_far
             gaps[j] = 0.0
             leaks[j] = mouth
             continue

@@ -336,6 +336,7 @@ class ImpactModel:
         self._O = np.zeros((len(self.outline), 2))      # outline contacts' (anchor, active)
         self._prev_sealed = set()
         self._peak_done = False
+        self._rebase = self._with_lips and self.cc.vol_section
         mbs.SetPreStepUserFunction(self._prestep)
 
     #: the reduced lips act (False: the lips are modelled elsewhere and read out into the cup
@@ -407,6 +408,12 @@ class ImpactModel:
             rec.diverged = True
             rec.diverged_reason = "non-finite state"
             return False
+        if self._rebase:
+            # lip-section chambers: each starts at ambient pressure at its own first volume (it
+            # depends on the cup's pose; the network was built with the undeformed cap)
+            for j in range(len(self.cups)):
+                self.pneu.reset_chamber(j, float(self._vols[j]))
+            self._rebase = False
         # pneumatics, then the suction (the vacuum loads the lips from the next step on) and
         # the airframe outline
         gauge = self.pneu.advance(h, self._vols, self._gaps, self._leaks)

@@ -273,7 +273,11 @@ class ImpactModel:
         self.bodies = bodies
         self.cups = []
         ib = 1
-        v0 = self.cc.open_volume()
+        # far cups' chamber volume as the step kernel evaluates it: the lip-section cap (reduced
+        # lips with the section volume) or the cone at rest (also the full model's cups before
+        # their ANCF lips are built, whose kernel volume is the cone's)
+        cc0 = self.cc
+        v0 = cc0.open_volume() if self._with_lips else cc0.cone_volume(cc0.h_l) + cc0.v_dead
         n_cups = sum(len(gh.mounts) for gh in self.grippers)
         # the state of all cups, one row each, shared by the step kernel and the CupState views
         self._S = np.zeros((n_cups, _cup.N_STATE))

@@ -300,9 +300,10 @@ def _tilt_changes(fidelity, phi_e_deg, dv_ys, mu, dv_zs, times):
 ])
 def test_agreement_wheel_roll_matches_the_full_model(phi_e_deg, dv_ys, mu, dv_zs, dt):
     """The reduced lip's velocity resistance is the lip's own structural damping (impact-0.6.0):
-    the MD wheel then rolls as with the ANCF lips. Measured (reduced / full): -0.12 / -0.116 and
-    +0.039 / +0.054 deg after 10 ms; -5.0 / -5.2 and +3.7 / +3.9 deg after 25 ms (with the pad
-    damping on the lip before: -0.64, +0.20 deg after 10 ms). Tolerance: the same sign and 40 %
+    the MD wheel then rolls as with the ANCF lips. Measured (reduced / full, impact-0.7.0,
+    springs 241.88 N/m): -0.121 / -0.115 and +0.039 / +0.053 deg after 10 ms; -4.7 / -5.1 and
+    +3.6 / +3.8 deg after 25 ms (with the pad damping on the lip before: -0.64, +0.20 deg after
+    10 ms). Tolerance: the same sign and 40 %
     of the full model's turn, the spread of the small early turns between the lip models."""
     red, = _tilt_changes("reduced", phi_e_deg, dv_ys, mu, dv_zs, [dt])
     full, = _tilt_changes("full", phi_e_deg, dv_ys, mu, dv_zs, [dt])

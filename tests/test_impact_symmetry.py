@@ -45,7 +45,8 @@ def _tilt_after_contact(nu, dt=0.025):
 def test_friction_sign_rule_of_eq2():
     """n_c . nu >= 0 (nu along the cup's tilt): friction turns the cup back to the surface normal;
     n_c . nu < 0: friction turns it further away (paper Fig. 4a,b). Measured 25 ms after the
-    contact: -5.0 deg and +3.7 deg (the full ANCF model: -5.2 / +3.9)."""
+    contact: -4.7 deg and +3.6 deg (the full ANCF model: -5.1 / +3.8; impact-0.7.0, springs
+    241.88 N/m)."""
     # phi_e = +10 deg: n_c = (sin 10deg, -cos 10deg), so nu > 0 gives n_c . nu > 0
     t0_pos, t_pos = _tilt_after_contact(+0.6)
     t0_neg, t_neg = _tilt_after_contact(-0.6)

@@ -728,9 +728,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     s[S_TILT] = math.atan2(nx, -ny)
     tl = cst[_C_T_LIP]
     rho = cst[_C_RHO]
-    a0 = cst[_C_ALPHA0]
     sa0, ca0 = cst[_C_SIN_A0], cst[_C_COS_A0]
-    b_min = cst[_C_B_MIN]
     w_p = cst[_C_W_P]
     # vacuum-loaded lips: free equilibrium angle b_free <= 0 (steepened) and the largest
     # distance its tip moves from the rest position, the chord 2 rho sin(|b_free| / 2)

@@ -455,6 +455,13 @@ _N_SEC = 8
 
 
 @njit
+def _bezier(u, x0, y0, x1, y1, x2, y2):
+    """Point at ``u`` in [0, 1] of the quadratic Bezier with control points 0, 1, 2."""
+    w0, w1, w2 = (1.0 - u) * (1.0 - u), 2.0 * u * (1.0 - u), u * u
+    return w0 * x0 + w1 * x1 + w2 * x2, w0 * y0 + w1 * y1 + w2 * y2
+
+
+@njit
 def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
     """Chamber volume [m^3] of a reduced cup from its pseudo-rigid lip sections, defined as the
     full model's (:func:`cupmech.model.lip._chamber_half_volumes`): per side the half-section
@@ -521,17 +528,11 @@ def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
         lx, ly = rx, ry
         kx, ky = rx, ry
         for i in range(1, _N_SEC + 1):
-            u = i / _N_SEC
-            w0, w1, w2 = (1.0 - u) * (1.0 - u), 2.0 * u * (1.0 - u), u * u
-            qx = w0 * rx + w1 * pvx + w2 * tx
-            qy = w0 * ry + w1 * pvy + w2 * ty
+            qx, qy = _bezier(i / _N_SEC, rx, ry, pvx, pvy, tx, ty)
             acc_cap += _pappus_edge(a0x, a0y, nx, ny, lx, ly, qx, qy)
             lx, ly = qx, qy
             # the chamber's lip: the same number of samples up to u_end
-            u = u_end * i / _N_SEC
-            w0, w1, w2 = (1.0 - u) * (1.0 - u), 2.0 * u * (1.0 - u), u * u
-            qx = w0 * rx + w1 * pvx + w2 * tx
-            qy = w0 * ry + w1 * pvy + w2 * ty
+            qx, qy = _bezier(u_end * i / _N_SEC, rx, ry, pvx, pvy, tx, ty)
             acc += _pappus_edge(a0x, a0y, nx, ny, kx, ky, qx, qy)
             kx, ky = qx, qy
         acc_cap += _pappus_edge(a0x, a0y, nx, ny, tx, ty, mx, my) + _pappus_edge(a0x, a0y, nx, ny, mx, my, a0x, a0y)
@@ -1076,6 +1077,8 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
         Cx = b[B_X] + c * g[G_CX] - sn * g[G_CY]
         Cy = b[B_Y] + sn * g[G_CX] + c * g[G_CY]
         s[S_CX], s[S_CY] = Cx, Cy
+        nx = c * g[G_NX] - sn * g[G_NY]
+        ny = sn * g[G_NX] + c * g[G_NY]
         # a cup whose mouth centre is farther than this cannot touch: the mouth radius and the
         # lip's outer face plus 1 mm, and under a vacuum the largest extension of a lip pulled
         # straight along the axis (L - h_l, as the vacuum can pull the ANCF lip)
@@ -1090,8 +1093,6 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
             if with_lips and cst[_C_VOL_SECTION] != 0.0:
                 # the section volume is the mouth cap here for an aligned cup, but a tilted
                 # cup's air column can be shorter: the same formula on both sides of the reach
-                nx = c * g[G_NX] - sn * g[G_NY]
-                ny = sn * g[G_NX] + c * g[G_NY]
                 bf = _free_angle(cst, tab_d, tab_p, s[S_DP])[0]
                 v_far = _section_volume(cst, Cx, Cy, nx, ny, bf, bf)
             s[S_VOLUME] = v_far
@@ -1099,8 +1100,6 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
             gaps[j] = 0.0
             leaks[j] = mouth
             continue
-        nx = c * g[G_NX] - sn * g[G_NY]
-        ny = sn * g[G_NX] + c * g[G_NY]
         fx, fy, mz, fn = _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, b[B_X], b[B_Y], b[B_VX], b[B_VY],
                                    b[B_OM], mu, kt, ct, cn, rough, h, with_lips)
         if not with_lips:

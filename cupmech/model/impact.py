@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -229,6 +229,10 @@ class ImpactModel:
         else:
             self.h = float(model.solver.step_size)
         self.cc = cup_constants(grip.cup, model, m_ref=quad.mass.system / 4.0)
+        if not self._with_lips:
+            # the lips' chambers are read out (full model): no reduced section volume, the cone
+            # until the ANCF lips are built
+            self.cc = replace(self.cc, vol_section=False)
         sides = gripper_sides(quad)
         m_sys = quad.mass.system
         m_sl = grip.wheel.slider_mass if grip.kind == "wheel" else 0.0
@@ -273,11 +277,9 @@ class ImpactModel:
         self.bodies = bodies
         self.cups = []
         ib = 1
-        # far cups' chamber volume as the step kernel evaluates it: the lip-section cap (reduced
-        # lips with the section volume) or the cone at rest (also the full model's cups before
-        # their ANCF lips are built, whose kernel volume is the cone's)
-        cc0 = self.cc
-        v0 = cc0.open_volume() if self._with_lips else cc0.cone_volume(cc0.h_l) + cc0.v_dead
+        # far cups' chamber volume as the step kernel evaluates it: the lip-section cap, or the
+        # cone at rest
+        v0 = self.cc.open_volume()
         n_cups = sum(len(gh.mounts) for gh in self.grippers)
         # the state of all cups, one row each, shared by the step kernel and the CupState views
         self._S = np.zeros((n_cups, _cup.N_STATE))
@@ -340,7 +342,7 @@ class ImpactModel:
         self._O = np.zeros((len(self.outline), 2))      # outline contacts' (anchor, active)
         self._prev_sealed = set()
         self._peak_done = False
-        self._rebase = self._with_lips and self.cc.vol_section
+        self._rebase = self.cc.vol_section
         mbs.SetPreStepUserFunction(self._prestep)
 
     #: the reduced lips act (False: the lips are modelled elsewhere and read out into the cup

@@ -19,6 +19,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 import fidelity_agreement as fa  # noqa: E402
+from impact_helpers import wheel_tilt_after_contact  # noqa: E402
 
 from cupmech.errors import CupmechInputError  # noqa: E402
 
@@ -271,26 +272,6 @@ def test_agreement_reduced_reproduces_full_on_validation_subset():
     assert a["outcome_fraction"] >= fa.REQUIRED_AGREEMENT, fa.summarise(rows)["disagreements"]
 
 
-def _tilt_changes(fidelity, phi_e_deg, dv_ys, mu, dv_zs, times):
-    """Rear middle cup's tilt change [deg] (airframe + slider angle) ``times`` after the first
-    contact of an MD impact on a floor (phi_s = 0), friction coefficient ``mu``."""
-    from cupmech.simulate import simulate_impact
-
-    ov = {"surface_glass:contact.mu": mu}
-    if fidelity == "full":
-        ov["model:lip.elements"] = 4
-    r = simulate_impact("md_gripper.toml", phi_s=0.0, dv_ys=dv_ys, dv_zs=dv_zs, phi_e=math.radians(phi_e_deg),
-                        fidelity=fidelity, overrides=ov, record=True)
-    df = r.to_pandas()
-    tilt = df["phi"] + df["slider2"]
-    i0 = df.index[df["normal_force"] > 0][0]
-    out = []
-    for dt in times:
-        i = (df["t"] - (df["t"][i0] + dt)).abs().idxmin()
-        out.append(math.degrees(tilt[i] - tilt[i0]))
-    return out
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("phi_e_deg, dv_ys, mu, dv_zs, dt", [
     (8.0, 0.0, 0.0, -0.5, 0.010),     # normal force rolls the wheel towards alignment
@@ -305,6 +286,10 @@ def test_agreement_wheel_roll_matches_the_full_model(phi_e_deg, dv_ys, mu, dv_zs
     +3.6 / +3.8 deg after 25 ms (with the pad damping on the lip before: -0.64, +0.20 deg after
     10 ms). Tolerance: the same sign and 40 %
     of the full model's turn, the spread of the small early turns between the lip models."""
-    red, = _tilt_changes("reduced", phi_e_deg, dv_ys, mu, dv_zs, [dt])
-    full, = _tilt_changes("full", phi_e_deg, dv_ys, mu, dv_zs, [dt])
+    turn = {}
+    for fid in ("reduced", "full"):
+        t0, (t1,), _ = wheel_tilt_after_contact(phi_e_deg=phi_e_deg, dv_ys=dv_ys, dv_zs=dv_zs, times=[dt], mu=mu,
+                                                fidelity=fid)
+        turn[fid] = math.degrees(t1 - t0)
+    red, full = turn["reduced"], turn["full"]
     assert red * full > 0.0 and abs(red - full) <= 0.4 * abs(full), (red, full)

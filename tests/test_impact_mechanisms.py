@@ -17,6 +17,7 @@ import pytest
 import cupmech
 from cupmech.model.cup import CupState, cup_constants, evaluate_cup, lip_normal_force
 from cupmech.simulate import simulate_impact
+from impact_helpers import wheel_tilt_after_contact
 
 D = math.radians
 M_REF = 0.945 / 4.0
@@ -215,13 +216,8 @@ def test_mechanism_chute_friction_resists_rolling():
 def _tilt_change(phi_e_deg, mu, dt=0.010):
     """Change [deg] of the rear middle cup's tilt (airframe + slider angle) ``dt`` after the
     first contact on a floor, pressed at 0.5 m/s with no tangential velocity."""
-    r = simulate_impact("md_gripper.toml", phi_s=0.0, dv_ys=0.0, dv_zs=-0.5, phi_e=D(phi_e_deg),
-                        overrides={"surface_glass:contact.mu": mu}, record=True)
-    df = r.to_pandas()
-    i0 = df.index[df["normal_force"] > 0][0]
-    i1 = (df["t"] - (df["t"][i0] + dt)).abs().idxmin()
-    tilt = df["phi"] + df["slider2"]
-    return math.degrees(tilt[i1] - tilt[i0]), r
+    t0, (t1,), r = wheel_tilt_after_contact(phi_e_deg=phi_e_deg, dv_ys=0.0, dv_zs=-0.5, times=[dt], mu=mu)
+    return math.degrees(t1 - t0), r
 
 
 def test_mechanism_normal_force_rolls_the_wheel_to_the_nearer_cup():

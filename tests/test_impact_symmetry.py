@@ -5,6 +5,7 @@ import math
 import pytest
 
 from cupmech.simulate import simulate_impact
+from impact_helpers import wheel_tilt_after_contact
 
 D = math.radians
 
@@ -33,13 +34,8 @@ def test_mirror_symmetry_on_a_static_floor(gripper, phi_e, dv_ys, dv_zs):
 
 def _tilt_after_contact(nu, dt=0.025):
     """Tilt [rad] of the first-touching (rear) middle cup relative to the surface normal, dt after contact."""
-    r = simulate_impact("md_gripper.toml", phi_s=0.0, dv_ys=nu, dv_zs=-0.3, phi_e=D(10.0), record=True)
-    df = r.to_pandas()
-    tilt = df["phi"] + df["slider2"]  # airframe angle + rear slider angle
-    contact = df.index[df["normal_force"] > 0][0]
-    t0 = df["t"][contact]
-    i = (df["t"] - (t0 + dt)).abs().idxmin()
-    return float(tilt[contact]), float(tilt[i])
+    t0, (t1,), _ = wheel_tilt_after_contact(phi_e_deg=10.0, dv_ys=nu, dv_zs=-0.3, times=[dt])
+    return t0, t1
 
 
 def test_friction_sign_rule_of_eq2():

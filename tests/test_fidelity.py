@@ -293,3 +293,34 @@ def test_agreement_wheel_roll_matches_the_full_model(phi_e_deg, dv_ys, mu, dv_zs
         turn[fid] = math.degrees(t1 - t0)
     red, full = turn["reduced"], turn["full"]
     assert red * full > 0.0 and abs(red - full) <= 0.4 * abs(full), (red, full)
+
+
+def _first_seal(result, cup):
+    df = result.to_pandas()
+    on = df[df[f"{cup}:sealed"] > 0.5]
+    return float(on["t"].iloc[0]) if len(on) else math.inf
+
+
+@pytest.mark.slow
+def test_agreement_neighbour_cup_seals_by_the_lip_swing():
+    """The lip swing (``model.reduced_lip.swing``, impact-0.8.0). MD impact of the fidelity set
+    (seed 3, #42: dv_zs -1.537, dv_ys 0.968 m/s, phi_e -9.1 deg): the middle front cup hits
+    first and stops the slider; the neighbouring front/pos cup, tilted ~17 deg to the surface,
+    has its high edge 0.2 mm short of it, and the ANCF lip's swing closes that gap (its tip
+    moves 0.47 mm along the cup axis within 1 ms): the cup seals at 7.2 ms. The reduced lip with
+    its swing mode seals it at 8.0 ms; the massless lip (swing = "none", impact-0.7.0) not before
+    12 ms. Tolerance 1 ms: the swing closes the gap over a deceleration pulse of ~1.5 ms, and
+    the linear mode is fitted at 1000 m/s^2 while the ANCF lip stiffens with the amplitude
+    (compliance -10 % at 3000 m/s^2)."""
+    import cupmech
+    from cupmech.simulate import simulate_impact
+
+    kw = dict(phi_s=math.radians(70), dv_ys=0.968310, dv_zs=-1.537049, phi_e=math.radians(-9.077167), record=True)
+    m = cupmech.load_model_params()
+    none = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"swing": "none"})})
+    t_full = _first_seal(simulate_impact("md_gripper.toml", fidelity="full", overrides={"model:lip.elements": 4}, **kw), "front/pos")
+    t_red = _first_seal(simulate_impact("md_gripper.toml", **kw), "front/pos")
+    t_none = _first_seal(simulate_impact("md_gripper.toml", model=none, **kw), "front/pos")
+    assert 5e-3 < t_full < 10e-3, t_full
+    assert abs(t_red - t_full) <= 1e-3, (t_red, t_full)
+    assert t_none > 12e-3, t_none

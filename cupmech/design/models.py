@@ -307,6 +307,7 @@ class ModelReducedLip(_Section):
     law: Literal["ancf_table", "prb"] = "ancf_table"
     table: str = "reduced_lip_table.toml"
     chamber_volume: Literal["vacuum_table", "cone", "lip_section"] = "lip_section"
+    swing: Literal["ancf_mode", "none"] = "ancf_mode"
 
 
 class ModelParams(_Design):

@@ -85,7 +85,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from cupmech.model._jit import njit
@@ -179,6 +179,9 @@ class CupConstants:
     k_stop: float = 0.0
     c_stop: float = 0.0
     vol_section: bool = False
+    sw_omega: float = 0.0
+    sw_zeta: float = 0.0
+    sw_c: tuple = ()
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -255,6 +258,9 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         tab_vr=tab[5] if (tab and rl.chamber_volume == "vacuum_table") else (),
         vol_section=rl.chamber_volume == "lip_section",
     )
+    sw = lip_swing(rl.table) if (rl.swing == "ancf_mode" and rl.law == "ancf_table") else None
+    if sw is not None:
+        consts = replace(consts, sw_omega=sw[0], sw_zeta=sw[1], sw_c=sw[2])
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
     # the lip's own velocity resistance: the silicone's structural damping, the ANCF lip's
     # stiffness-proportional (Rayleigh) beta = 2 zeta_lip / omega_1 (cupmech.model.lip) on the
@@ -264,7 +270,6 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
     from cupmech.model.lip import lip_section
 
     c_lip = 2.0 * model.lip.damping_ratio / lip_section(cup).first_frequency() * k_lip
-    from dataclasses import replace
 
     ratio = model.contact.holder_stop_stiffness_ratio
     c_rim = damp(rim_k)
@@ -324,7 +329,27 @@ def _lip_table_cached(path: str, mtime: float):
                or any(b > a for r0, r1 in zip(vr, vr[1:]) for a, b in zip(r0, r1))):
         raise CupmechInputError(f"{path}: volume_ratio needs one row of len(depth_m) values in (0, 1] per reach_dp_Pa, "
                                 "1 at 0 Pa, not increasing with the vacuum")
-    return d, n, ell, dp, e, vr
+    # optional: the free lip's swing mode (omega [rad/s], zeta [1], static compliance [s^2] in
+    # the side frame (u_s, n), row-major)
+    sw = None
+    if "swing_omega_rad_s" in raw:
+        try:
+            w, z = float(raw["swing_omega_rad_s"]), float(raw["swing_zeta"])
+            cm = tuple(float(x) for row in raw["swing_compliance_s2"] for x in row)
+        except (KeyError, TypeError, ValueError):
+            raise CupmechInputError(f"{path}: swing needs swing_omega_rad_s, swing_zeta and a 2 x 2 swing_compliance_s2") from None
+        if not (w > 0.0 and 0.0 <= z < 1.0 and len(cm) == 4 and cm[0] > 0.0 and cm[3] > 0.0):
+            raise CupmechInputError(f"{path}: swing_omega_rad_s must be > 0, swing_zeta in [0, 1), "
+                                    "swing_compliance_s2 a 2 x 2 array with a positive diagonal")
+        sw = (w, z, cm)
+    return d, n, ell, dp, e, vr, sw
+
+
+def lip_swing(name: str = "reduced_lip_table.toml"):
+    """``(omega [rad/s], zeta [1], compliance [s^2] (uu, un, nu, nn))`` of the free lip's swing
+    mode from the reduced lip table (fitted to the ANCF lip by ``python -m cupmech.model.lipfit
+    --write``, :func:`cupmech.model.lipfit.swing_from_full`), or ``None`` when the table has none."""
+    return _lip_table_file(name)[6]
 
 
 def lip_table(name: str = "reduced_lip_table.toml"):
@@ -333,6 +358,10 @@ def lip_table(name: str = "reduced_lip_table.toml"):
     reach table; the volume ratio is one tuple per vacuum level, over the depths): the
     ANCF lip's static characteristic, a model parameter fitted to the full model (file in
     ``data/`` unless ``name`` is a path, written by ``python -m cupmech.model.lipfit --write``)."""
+    return _lip_table_file(name)[:6]
+
+
+def _lip_table_file(name: str):
     from cupmech.design.loader import data_dir
 
     p = Path(name)
@@ -371,7 +400,8 @@ _C_SIN_A0, _C_COS_A0, _C_B_MIN, _C_B_MAX, _C_TIP_OFF, _C_RECESS, _C_T_LIP, _C_V_
 _C_W_P, _C_C_LIP, _C_K_RIM, _C_C_RIM, _C_K_STOP, _C_C_STOP, _C_STOP_D = 16, 17, 18, 19, 20, 21, 22
 _C_K_TRIG, _C_C_TRIG, _C_EQ_RH, _C_EQ_RS, _C_EQ_K, _C_EQ_R_, _C_EQ_r, _C_EQ_HC = 23, 24, 25, 26, 27, 28, 29, 30
 _C_MOUTH, _C_HAS_TD, _C_HAS_TDP, _C_HAS_TDV, _C_VOL_SECTION = 31, 32, 33, 34, 35
-_N_C = 36
+_C_SW_W, _C_SW_Z, _C_SW_UU, _C_SW_UN, _C_SW_NU, _C_SW_NN = 36, 37, 38, 39, 40, 41
+_N_C = 42
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -384,7 +414,8 @@ S_EDGE0, S_EDGE1, S_SEALED, S_F_TRIG, S_DELTA, S_F_NORMAL, S_TILT = 13, 14, 15, 
 S_TIPX0, S_TIPX1, S_DP, S_FN_EDGE0, S_FN_EDGE1 = 20, 21, 22, 23, 24
 S_EXT, S_EXT_GAP0, S_EXT_GAP1, S_EXT_VOLUME, S_EXT_FN, S_CX, S_CY = 25, 26, 27, 28, 29, 30, 31
 S_DEPTH = 32
-N_STATE = 33
+S_SW_V, S_SW_INIT, S_SW_E0, S_SW_E1 = 33, 36, 37, 41
+N_STATE = 45
 
 
 def pack_constants(c: CupConstants):
@@ -410,6 +441,9 @@ def pack_constants(c: CupConstants):
     v[_C_HAS_TDP] = 1.0 if c.tab_dp else 0.0
     v[_C_HAS_TDV] = 1.0 if c.tab_vr else 0.0
     v[_C_VOL_SECTION] = 1.0 if c.vol_section else 0.0
+    if c.sw_c:
+        v[_C_SW_W], v[_C_SW_Z] = c.sw_omega, c.sw_zeta
+        v[_C_SW_UU], v[_C_SW_UN], v[_C_SW_NU], v[_C_SW_NN] = c.sw_c
     td = np.array([c.tab_d, c.tab_n, c.tab_l], dtype=np.float64) if c.tab_d else np.zeros((3, 1))
     tp = np.array([c.tab_dp, c.tab_e], dtype=np.float64) if c.tab_dp else np.zeros((2, 1))
     if c.tab_vr:
@@ -700,6 +734,89 @@ def _free_angle(cst, tab_d, tab_p, dp):
 
 
 @njit
+def _lip_swing(cst, s, ox, oy, nx, ny, vx, vy, om, dt):
+    """Advance the inertial swing of a cup's two lip edges by ``dt`` [s].
+
+    The massless PRB lip sits where its spring puts it; the ANCF lip has mass and swings when
+    its holder is decelerated by an impact (a free edge of a tilted cup can reach the surface
+    that way: 0.3-0.5 mm at 1500 m/s^2, the MD-Gripper's neighbouring cup). Each edge's tip
+    deviation ``e`` from where the massless lip puts it (side frame: ``u_s`` radial out, ``n``
+    axial towards the surface) is one mode of the lip,
+    ``e'' + 2 zeta w e' + w^2 (e - C a_l) = 0``, with the ANCF lip's frequency ``w``, damping
+    ``zeta`` and static compliance ``C`` [s^2] under a uniform acceleration load ``a_l = -a_P``
+    (:func:`cupmech.model.lipfit.swing_from_full`); ``a_P`` is the acceleration of the lip's mid
+    point carried rigidly by the holder, ``a_B + alpha x r - om^2 r`` (``r``: from the body's
+    centre, ``(ox, oy)`` to the mouth centre plus the mid point's offset; global). The call at
+    time t gets the holder's velocity ``(vx, vy, om)`` at t and advances the mode over the step
+    ``dt`` that ends at t with that step's mean acceleration (the difference quotient of the
+    velocities), exactly for a load held over the step: second order in ``dt``. Gravity on the
+    lip (4 um of sag) is left out, as in the lip tables. Edges in contact reset their mode
+    (:func:`_swing_reset`): the contact law holds them."""
+    w = cst[_C_SW_W]
+    if w <= 0.0:
+        return
+    if s[S_SW_INIT] == 0.0:
+        s[S_SW_V], s[S_SW_V + 1], s[S_SW_V + 2] = vx, vy, om
+        s[S_SW_INIT] = 1.0
+        return
+    ax = (vx - s[S_SW_V]) / dt
+    ay = (vy - s[S_SW_V + 1]) / dt
+    al = (om - s[S_SW_V + 2]) / dt
+    s[S_SW_V], s[S_SW_V + 1], s[S_SW_V + 2] = vx, vy, om
+    z = cst[_C_SW_Z]
+    sig = z * w
+    wd = w * math.sqrt(1.0 - z * z)
+    ex = math.exp(-sig * dt)
+    co = math.cos(wd * dt)
+    si = math.sin(wd * dt)
+    ux, uy = -ny, nx
+    r_m = 0.5 * (cst[_C_R0] + cst[_C_R_TIP])
+    h_m = 0.5 * cst[_C_H_L]
+    for k in range(2):
+        sg = 1.0 if k == 0 else -1.0
+        rx = ox + sg * r_m * ux - h_m * nx
+        ry = oy + sg * r_m * uy - h_m * ny
+        apx = ax - al * ry - om * om * rx
+        apy = ay + al * rx - om * om * ry
+        lu = -(apx * sg * ux + apy * sg * uy)
+        ln = -(apx * nx + apy * ny)
+        i = S_SW_E0 + 4 * k
+        for m in range(2):
+            xs = (cst[_C_SW_UU] * lu + cst[_C_SW_UN] * ln) if m == 0 else (cst[_C_SW_NU] * lu + cst[_C_SW_NN] * ln)
+            d0 = s[i + m] - xs
+            v0 = s[i + 2 + m]
+            s[i + m] = xs + ex * (d0 * co + (v0 + sig * d0) / wd * si)
+            s[i + 2 + m] = ex * (v0 * co - (sig * v0 + w * w * d0) / wd * si)
+
+
+@njit
+def _swing_dy(s, k, au, an):
+    """Height change [m] of lip edge ``k``'s tip by its swing (``(au, an)``: the heights of the
+    side frame's unit vectors)."""
+    i = S_SW_E0 + 4 * k
+    return au * s[i] + an * s[i + 1]
+
+
+@njit
+def _swing_touch(s, k, au, an, deficit):
+    """A swinging edge meets the surface: move it up by ``deficit`` [m] and stop its motion into
+    the surface (an inelastic touch)."""
+    i = S_SW_E0 + 4 * k
+    s[i] += deficit * au
+    s[i + 1] += deficit * an
+    vn = au * s[i + 2] + an * s[i + 3]
+    if vn < 0.0:
+        s[i + 2] -= vn * au
+        s[i + 3] -= vn * an
+
+
+@njit
+def _swing_reset(s, k):
+    i = S_SW_E0 + 4 * k
+    s[i] = s[i + 1] = s[i + 2] = s[i + 3] = 0.0
+
+
+@njit
 def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, kt, ct, cn, rough, dt, with_lips):
     """The kernel of :func:`evaluate_cup` on the packed constants and the state row ``s``."""
     ux, uy = -ny, nx
@@ -742,8 +859,17 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         if vol_section:
             s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_free, b_free)
         _release_contacts(s)
-        e0 = t0p <= rough
-        e1 = t0m <= rough
+        g0 = t0p + _swing_dy(s, 0, uy, ny)
+        g1 = t0m + _swing_dy(s, 1, -uy, ny)
+        if g0 < 0.0:
+            _swing_touch(s, 0, uy, ny, -g0)
+            g0 = 0.0
+        if g1 < 0.0:
+            _swing_touch(s, 1, -uy, ny, -g1)
+            g1 = 0.0
+        s[S_GAP0], s[S_GAP1] = g0, g1
+        e0 = g0 <= rough
+        e1 = g1 <= rough
         s[S_EDGE0] = 1.0 if e0 else 0.0
         s[S_EDGE1] = 1.0 if e1 else 0.0
         s[S_SEALED] = 1.0 if (e0 and e1) else 0.0
@@ -767,7 +893,12 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             pass
         elif t0y >= reach_p:
             s[ia + 1] = 0.0
-            s[S_EDGE0 + k] = 1.0 if t0y <= rough else 0.0
+            gk = t0y + _swing_dy(s, k, sg * uy, ny)
+            if gk < 0.0:
+                _swing_touch(s, k, sg * uy, ny, -gk)
+                gk = 0.0
+            s[S_GAP0 + k] = gk
+            s[S_EDGE0 + k] = 1.0 if gk <= rough else 0.0
         else:
             rx = Cx + r0 * usx - h_l * nx
             ex = sa0 * usx + ca0 * nx
@@ -782,9 +913,14 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 ty_free = py + rho * (ey * math.cos(b_free) + fy * math.sin(b_free))
                 if ty_free >= 0.0:
                     s[ia + 1] = 0.0
-                    s[S_GAP0 + k] = ty_free
-                    s[S_EDGE0 + k] = 1.0 if ty_free <= rough else 0.0
+                    gk = ty_free + _swing_dy(s, k, sg * uy, ny)
+                    if gk < 0.0:
+                        _swing_touch(s, k, sg * uy, ny, -gk)
+                        gk = 0.0
+                    s[S_GAP0 + k] = gk
+                    s[S_EDGE0 + k] = 1.0 if gk <= rough else 0.0
                     continue
+            _swing_reset(s, k)
             s[S_EDGE0 + k] = 1.0
             if t0y > 0.0:
                 s[S_GAP0 + k] = 0.0          # a steepened edge on the surface seals
@@ -1079,6 +1215,9 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
         s[S_CX], s[S_CY] = Cx, Cy
         nx = c * g[G_NX] - sn * g[G_NY]
         ny = sn * g[G_NX] + c * g[G_NY]
+        if with_lips:
+            _lip_swing(cst, s, c * g[G_CX] - sn * g[G_CY], sn * g[G_CX] + c * g[G_CY], nx, ny,
+                       b[B_VX], b[B_VY], b[B_OM], h)
         # a cup whose mouth centre is farther than this cannot touch: the mouth radius and the
         # lip's outer face plus 1 mm, and under a vacuum the largest extension of a lip pulled
         # straight along the axis (L - h_l, as the vacuum can pull the ANCF lip)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["full_lip_response", "reduced_lip_response", "lip_table_from_full", "write_table"]
+__all__ = ["full_lip_response", "reduced_lip_response", "lip_table_from_full", "swing_from_full", "write_table"]
 
 def _designs(model=None, cup=None, surface=None):
     from cupmech.design import load_cup, load_model_params, load_surface
@@ -207,7 +207,8 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
     rdp, reach = free_reach_from_full(lip_elements)
     vr = vacuum_volume_from_full(lip_elements, [0.0] + d, rdp)
-    return {"depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+    sw = swing_from_full(lip_elements)
+    return {"swing": sw, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
             "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
@@ -301,6 +302,99 @@ def vacuum_volume_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dp
     return [([r[0]] if len(d) < len(depths_mm) else []) + r for r in rows]
 
 
+#: acceleration [m/s^2] of the swing experiments (a 150 g deceleration; the lip answers linearly)
+SWING_ACCEL = 1000.0
+
+
+def _damped_fit(t, x):
+    """Least-squares fit of ``x(t)`` (rows: samples, columns: components) to one damped mode,
+    ``x_c = xs_c + exp(-sigma t) (a_c cos(wd t) + b_c sin(wd t))``, all components sharing
+    ``(sigma, wd)`` (variable projection: the linear coefficients are solved for each trial).
+    Returns ``(sigma [1/s], wd [rad/s], xs (components,), rms residual)``."""
+    import numpy as np
+    from scipy.optimize import least_squares
+
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+
+    def basis(p):
+        sig, wd = p
+        e = np.exp(-sig * t)
+        return np.column_stack([np.ones_like(t), e * np.cos(wd * t), e * np.sin(wd * t)])
+
+    def resid(p):
+        A = basis(p)
+        coef, *_ = np.linalg.lstsq(A, x, rcond=None)
+        return (A @ coef - x).ravel()
+
+    # start: the period from the zero crossings of the dominant component about its mean
+    k = int(np.argmax(np.ptp(x, axis=0)))
+    y = x[:, k] - x[len(t) // 2:, k].mean()
+    zc = t[np.where(np.diff(np.sign(y)) != 0)[0]]
+    wd0 = math.pi / np.mean(np.diff(zc)) if len(zc) > 2 else 2000.0
+    sol = least_squares(resid, x0=[0.03 * wd0, wd0], bounds=([0.0, 0.2 * wd0], [wd0, 5.0 * wd0]))
+    A = basis(sol.x)
+    coef, *_ = np.linalg.lstsq(A, x, rcond=None)
+    return float(sol.x[0]), float(sol.x[1]), coef[0], float(np.sqrt(np.mean(sol.fun ** 2)))
+
+
+def swing_from_full(lip_elements: int = 4, accel: float = SWING_ACCEL, duration: float = 0.04, step: float = 1e-5,
+                    foundation: bool = True):
+    """The free ANCF lip's inertial swing, for the reduced lip's swing mode (``model.reduced_lip
+    .swing``): one lip side clamped to a fixed holder (no surface in reach) under a uniform
+    acceleration load ``accel`` [m/s^2] applied as a step at t = 0, once along the cup axis ``n``
+    (towards the mouth) and once along the side's radial direction ``u_s``; the tip's
+    displacement in the side frame ``(u_s, n)`` is fitted to one damped mode
+    (:func:`_damped_fit`).
+
+    Returns ``{"omega_rad_s", "zeta", "compliance_s2", "fit_rms_m", "lip_elements"}``:
+    ``compliance_s2[i][j]`` [s^2] is the static tip displacement along ``(u_s, n)[i]`` per unit
+    acceleration load along ``(u_s, n)[j]``; ``omega``, ``zeta`` of the axial experiment (the
+    load of an impact's deceleration). ``foundation=False`` leaves out the lip's hoop springs
+    (a plain cantilever, for the beam-theory test)."""
+    import numpy as np
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount
+
+    cup, model, surface = _designs()
+    root, ang = lip_mount(cup, +1)
+    # lipfit's frame: cup axis along -y, side +1 radial along +x
+    frames = {"u": (1.0, 0.0), "n": (0.0, -1.0)}
+    cols, fits = {}, {}
+    for name, (gx, gy) in frames.items():
+        sc, mbs = _exu.new_system()
+        from exudyn.itemInterface import ObjectGround
+
+        og = mbs.AddObject(ObjectGround())
+        h = add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surface,
+                         plane=Plane(point=(0.0, -0.05), normal=(0.0, 1.0)), side=+1, n_elements=lip_elements,
+                         active_set=True, gravity=(accel * gx, accel * gy), foundation=foundation)
+        mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(h.update_contact_set(mbs, t=t)), -1.0])
+        mbs.Assemble()
+        tip0 = np.asarray(h.tip_position(mbs), dtype=float)[:2]
+        rec = []
+
+        def pre(mbs, t):
+            rec.append((t, *np.asarray(h.tip_position(mbs), dtype=float)[:2]))
+            return True
+
+        mbs.SetPreStepUserFunction(pre)
+        ss = _exu.dynamic_settings(model, step_size=step, end_time=duration, adaptive_step=False)
+        mbs.SolveDynamic(ss)
+        a = np.array(rec)
+        d = a[:, 1:3] - tip0
+        disp = np.column_stack([d[:, 0], -d[:, 1]])          # (u_s, n) = (x, -y)
+        fits[name] = _damped_fit(a[:, 0], disp)
+        cols[name] = fits[name][2] / accel
+    sig, wd, _, _ = fits["n"]
+    w = math.hypot(sig, wd)
+    C = [[float(cols["u"][0]), float(cols["n"][0])], [float(cols["u"][1]), float(cols["n"][1])]]
+    return {"omega_rad_s": w, "zeta": sig / w, "compliance_s2": C,
+            "fit_rms_m": max(fits["n"][3], fits["u"][3]), "omega_lateral_rad_s": math.hypot(*fits["u"][:2]),
+            "lip_elements": lip_elements, "accel_m_s2": accel}
+
+
 def write_table(tab: dict, path) -> None:
     """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
     from pathlib import Path
@@ -328,7 +422,20 @@ def write_table(tab: dict, path) -> None:
              "# chamber volume of a sealed cup under its vacuum relative to the same cup without, V(depth, dp) / V(depth, 0):",
              "# one row per reach_dp_Pa, one column per depth_m (pressed, then the vacuum ramped: the skirt bends into the",
              "# chamber; ANCF lips of an aligned cup; used with model.reduced_lip.chamber_volume = vacuum_table)",
-             "volume_ratio = [" + ", ".join(arr(r) for r in tab["volume_ratio"]) + "]", ""]
+             "volume_ratio = [" + ", ".join(arr(r) for r in tab["volume_ratio"]) + "]"]
+    sw = tab.get("swing")
+    if sw:
+        lines += ["# inertial swing of a free lip edge (model.reduced_lip.swing; swing_from_full): one lip side clamped to a fixed",
+                  f"# holder under a step acceleration load of {sw['accel_m_s2']:g} m/s^2, along the cup axis and along the side's radial",
+                  "# direction; the tip's displacement in the side frame (u_s radial out, n axial towards the mouth) fitted to one",
+                  f"# damped mode (rms {1e6 * sw['fit_rms_m']:.2g} um; the radial experiment's own frequency is "
+                  f"{sw['omega_lateral_rad_s']:.0f} rad/s). compliance[i][j]: static tip",
+                  "# displacement along (u_s, n)[i] per unit acceleration load along (u_s, n)[j]. The lip stiffens with the",
+                  "# amplitude: at 100 / 3000 m/s^2 the fit gives omega 1815 / 2198 rad/s and compliance[1][1] 3.32e-7 / 2.52e-7 s^2",
+                  f"swing_omega_rad_s = {sw['omega_rad_s']:.6g}",
+                  f"swing_zeta = {sw['zeta']:.6g}",
+                  "swing_compliance_s2 = [" + ", ".join(arr(r) for r in sw["compliance_s2"]) + "]"]
+    lines.append("")
     Path(path).write_text("\n".join(lines))
 
 

@@ -308,6 +308,7 @@ class ModelReducedLip(_Section):
     table: str = "reduced_lip_table.toml"
     chamber_volume: Literal["vacuum_table", "cone", "lip_section"] = "lip_section"
     swing: Literal["ancf_mode", "none"] = "ancf_mode"
+    force_by_angle: Literal["ancf", "aligned"] = "aligned"
 
 
 class ModelParams(_Design):

@@ -23,7 +23,10 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
   its friction. The edge's normal force has two laws (``model.reduced_lip.law``):
 
   - ``"ancf_table"`` (default): the full model's ANCF lip tabulated -- the static edge force
-    ``N0(d)`` of an aligned cup at the penetration ``d`` of the rest face, and the share
+    ``N0(d)`` of an aligned cup at the penetration ``d`` of the rest face (with ``model
+    .reduced_lip.force_by_angle = "ancf"``, not the default, ``N0(d, beta)`` by the angle
+    ``beta`` at which the edge's lip meets the surface, 35 deg for an aligned cup,
+    :func:`_edge_force`), and the share
     ``dp w l(d)`` of the chamber vacuum ``dp`` that the edge carries to the surface
     (``data/reduced_lip_table.toml``, written by :mod:`cupmech.model.lipfit`). The table holds
     the friction of the spreading lip, so no friction coupling is added; the lip bends past the
@@ -182,6 +185,8 @@ class CupConstants:
     sw_omega: float = 0.0
     sw_zeta: float = 0.0
     sw_c: tuple = ()
+    tab_ba: tuple = ()
+    tab_nb: tuple = ()
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -258,6 +263,10 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         tab_vr=tab[5] if (tab and rl.chamber_volume == "vacuum_table") else (),
         vol_section=rl.chamber_volume == "lip_section",
     )
+    if rl.law == "ancf_table" and rl.force_by_angle == "ancf":
+        ba, nb = lip_force_by_angle(rl.table)
+        if ba:
+            consts = replace(consts, tab_ba=ba, tab_nb=nb)
     sw = lip_swing(rl.table) if (rl.swing == "ancf_mode" and rl.law == "ancf_table") else None
     if sw is not None:
         consts = replace(consts, sw_omega=sw[0], sw_zeta=sw[1], sw_c=sw[2])
@@ -342,7 +351,28 @@ def _lip_table_cached(path: str, mtime: float):
             raise CupmechInputError(f"{path}: swing_omega_rad_s must be > 0, swing_zeta in [0, 1), "
                                     "swing_compliance_s2 a 2 x 2 array with a positive diagonal")
         sw = (w, z, cm)
-    return d, n, ell, dp, e, vr, sw
+    # optional: the edge force over the depths at several lip angles to the surface [rad]
+    # (uniform), one row per angle
+    try:
+        ba = tuple(float(x) for x in raw.get("edge_angle_rad", ()))
+        nb = tuple(tuple(float(x) for x in row) for row in raw.get("force_by_angle_N", ()))
+    except (TypeError, ValueError):
+        raise CupmechInputError(f"{path}: edge_angle_rad and force_by_angle_N must be numeric arrays") from None
+    if ba or nb:
+        steps = [b - a for a, b in zip(ba, ba[1:])]
+        if (len(ba) < 2 or len(nb) != len(ba) or any(len(row) != len(d) for row in nb)
+                or any(x <= 0.0 or abs(x - steps[0]) > 1e-4 * steps[0] for x in steps)
+                or any(x < 0.0 for row in nb for x in row) or any(row[0] != 0.0 for row in nb)):
+            raise CupmechInputError(f"{path}: edge_angle_rad needs >= 2 increasing, evenly spaced angles and "
+                                    "force_by_angle_N one row of len(depth_m) forces >= 0 (0 at depth 0) per angle")
+    return d, n, ell, dp, e, vr, sw, (ba, nb)
+
+
+def lip_force_by_angle(name: str = "reduced_lip_table.toml"):
+    """``(angles [rad], forces [N] (one tuple per angle, over the depths))`` of the reduced lip
+    table (both empty when it has none): the ANCF lip edge's static force by the angle at which
+    its lip meets the surface (:func:`cupmech.model.lipfit.full_edge_response`)."""
+    return _lip_table_file(name)[7]
 
 
 def lip_swing(name: str = "reduced_lip_table.toml"):
@@ -401,7 +431,8 @@ _C_W_P, _C_C_LIP, _C_K_RIM, _C_C_RIM, _C_K_STOP, _C_C_STOP, _C_STOP_D = 16, 17, 
 _C_K_TRIG, _C_C_TRIG, _C_EQ_RH, _C_EQ_RS, _C_EQ_K, _C_EQ_R_, _C_EQ_r, _C_EQ_HC = 23, 24, 25, 26, 27, 28, 29, 30
 _C_MOUTH, _C_HAS_TD, _C_HAS_TDP, _C_HAS_TDV, _C_VOL_SECTION = 31, 32, 33, 34, 35
 _C_SW_W, _C_SW_Z, _C_SW_UU, _C_SW_UN, _C_SW_NU, _C_SW_NN = 36, 37, 38, 39, 40, 41
-_N_C = 42
+_C_NB, _C_B0, _C_DB = 42, 43, 44
+_N_C = 45
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -421,7 +452,8 @@ N_STATE = 45
 def pack_constants(c: CupConstants):
     """``(cst, tab_d, tab_p)``: the constants of ``c`` as the kernels' float64 arrays.
 
-    ``tab_d`` is ``(3, n)``: depth [m], force [N], pressure length [m]; ``tab_p`` is ``(2, m)``:
+    ``tab_d`` is ``(3, n)``: depth [m], force [N], pressure length [m] (with the force by lip
+    angle ``(3 + n_b, n)``: row ``3 + i`` the force at the angle ``tab_ba[i]``); ``tab_p`` is ``(2, m)``:
     vacuum [Pa], free reach [m], and with the chamber's vacuum volume table ``(2 + n, m)``: row
     ``2 + k`` the volume ratio [1] at ``depth[k]`` over the vacuum levels (``n``/``m`` = 0
     without the tables; at least one column is kept so that the arrays are never empty)."""
@@ -445,6 +477,11 @@ def pack_constants(c: CupConstants):
         v[_C_SW_W], v[_C_SW_Z] = c.sw_omega, c.sw_zeta
         v[_C_SW_UU], v[_C_SW_UN], v[_C_SW_NU], v[_C_SW_NN] = c.sw_c
     td = np.array([c.tab_d, c.tab_n, c.tab_l], dtype=np.float64) if c.tab_d else np.zeros((3, 1))
+    if c.tab_nb:
+        # rows 3.. of tab_d: the edge force [N] over the depths at the lip angles b0 + i db
+        v[_C_NB], v[_C_B0] = float(len(c.tab_ba)), c.tab_ba[0]
+        v[_C_DB] = (c.tab_ba[-1] - c.tab_ba[0]) / (len(c.tab_ba) - 1)
+        td = np.vstack([td, np.array(c.tab_nb, dtype=np.float64)])
     tp = np.array([c.tab_dp, c.tab_e], dtype=np.float64) if c.tab_dp else np.zeros((2, 1))
     if c.tab_vr:
         # rows 2.. of tab_p: the chamber volume ratio at depth_m[k] over the vacuum levels
@@ -734,6 +771,25 @@ def _free_angle(cst, tab_d, tab_p, dp):
 
 
 @njit
+def _edge_force(cst, tab_d, beta, d):
+    """Static force [N] of a lip edge pressed by ``d`` [m] (rest face past the surface) whose
+    lip meets the surface at the angle ``beta`` [rad] (35 deg for an aligned cup): the ANCF
+    table at that angle, linear between the tabulated angles and clamped at their ends; the
+    aligned cup's row without the angle table."""
+    nb = int(cst[_C_NB])
+    if nb == 0:
+        return _interp(tab_d[0], tab_d[1], d)
+    x = (beta - cst[_C_B0]) / cst[_C_DB]
+    if x <= 0.0:
+        return _interp(tab_d[0], tab_d[3], d)
+    if x >= nb - 1:
+        return _interp(tab_d[0], tab_d[2 + nb], d)
+    i = int(x)
+    f = x - i
+    return (1.0 - f) * _interp(tab_d[0], tab_d[3 + i], d) + f * _interp(tab_d[0], tab_d[4 + i], d)
+
+
+@njit
 def _lip_swing(cst, s, ox, oy, nx, ny, vx, vy, om, dt):
     """Advance the inertial swing of a cup's two lip edges by ``dt`` [s].
 
@@ -968,7 +1024,9 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 # the pressure share in proportion to how far it reaches past it
                 pen_d = -t0y
                 if pen_d >= 0.0:
-                    n0 = _interp(tab_d[0], tab_d[1], pen_d) + dp * w_p * _interp(tab_d[0], tab_d[2], pen_d)
+                    # the lip's rest direction meets the surface at beta (ey < 0: towards it)
+                    beta = math.asin(-ey if -1.0 < -ey < 1.0 else (1.0 if ey < 0.0 else -1.0))
+                    n0 = _edge_force(cst, tab_d, beta, pen_d) + dp * w_p * _interp(tab_d[0], tab_d[2], pen_d)
                 else:
                     ext = t0y - ty_free if b_free < 0.0 else 0.0
                     n0 = dp * w_p * tab_d[2, 0] * (1.0 - t0y / ext) if ext > 0.0 else 0.0

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["full_lip_response", "reduced_lip_response", "lip_table_from_full", "swing_from_full", "write_table"]
+__all__ = ["full_lip_response", "full_edge_response", "reduced_lip_response", "lip_table_from_full", "swing_from_full", "write_table"]
 
 def _designs(model=None, cup=None, surface=None):
     from cupmech.design import load_cup, load_model_params, load_surface
@@ -134,6 +134,41 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
     return out
 
 
+def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, lip_elements: int | None = 4,
+                       speed: float = 0.02, model=None, cup=None, surface=None):
+    """One ANCF lip side (+1) of a fixed cup pressed by a surface that its lip meets at the
+    angle ``beta_deg`` (35 deg: the aligned cup; larger: the low edge of a tilted cup, smaller:
+    the high one); returns the edge's normal force [N] at each depth [mm] of its rest face past
+    the surface (the median of five samples 0.05 mm apart, as :func:`full_lip_response`)."""
+    import numpy as np
+    from exudyn.itemInterface import ObjectGround
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount, lip_section
+
+    cup, model, surface = _designs(model, cup, surface)
+    sec = lip_section(cup)
+    # tilting the plane by tau steepens side +1 (the lowered edge) by tau
+    n = _plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle))
+    root, ang = lip_mount(cup, +1)
+    tip = np.asarray(root) + sec.length * np.array([math.cos(ang), math.sin(ang)])
+    lam = float(tip @ np.asarray(n)) - 0.5 * sec.thickness - 1e-4
+    plane = Plane(point=(lam * n[0], lam * n[1]), normal=n, velocity=(speed * n[0], speed * n[1]))
+    sc, mbs = _exu.new_system()
+    og = mbs.AddObject(ObjectGround())
+    h = add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surface,
+                     plane=plane, side=+1, n_elements=lip_elements, active_set=True)
+    ss = _press_settings(mbs, [h], model, None)
+    out, t0 = [], 0.0
+    for d in depths_mm:
+        fs = []
+        for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
+            t0 = _solve_span(mbs, ss, model, t0, (1e-3 * max(d + dd, 0.0) + 1e-4) / speed)
+            fs.append(float(h.normal_force(mbs)))
+        out.append(float(np.median(fs)))
+    return out
+
+
 def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *,
                          speed: float = 0.02, step: float = 2e-4, model=None, cup=None, surface=None,
                          consts=None):
@@ -177,6 +212,8 @@ def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5,
 #: depths [mm] of the tabulated characteristic and the vacuum levels [Pa] of its pressure share
 TABLE_DEPTHS_MM = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5)
 TABLE_DP = (20e3, 40e3, 60e3)
+#: angles [deg] at which the lip meets the surface, of the force-by-angle table (aligned: 35)
+TABLE_EDGE_ANGLES_DEG = (5.0, 15.0, 25.0, 35.0, 45.0, 55.0, 65.0, 75.0)
 #: (tilt [deg], dp [Pa]) cases reported beside the table (checks, not fitted)
 CHECK_CASES = ((10.0, 0.0), (20.0, 0.0), (0.0, 30e3))
 
@@ -208,7 +245,8 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     rdp, reach = free_reach_from_full(lip_elements)
     vr = vacuum_volume_from_full(lip_elements, [0.0] + d, rdp)
     sw = swing_from_full(lip_elements)
-    return {"swing": sw, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+    fb = [[0.0] + full_edge_response(b, d, lip_elements=lip_elements) for b in TABLE_EDGE_ANGLES_DEG]
+    return {"swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
             "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
@@ -423,6 +461,13 @@ def write_table(tab: dict, path) -> None:
              "# one row per reach_dp_Pa, one column per depth_m (pressed, then the vacuum ramped: the skirt bends into the",
              "# chamber; ANCF lips of an aligned cup; used with model.reduced_lip.chamber_volume = vacuum_table)",
              "volume_ratio = [" + ", ".join(arr(r) for r in tab["volume_ratio"]) + "]"]
+    if tab.get("force_by_angle_N"):
+        lines += ["# edge force by the angle at which the lip meets the surface (model.reduced_lip.force_by_angle; full_edge_response):",
+                  "# one lip side pressed by a surface tilted so that its lip meets it at edge_angle_rad (35 deg: the aligned cup,",
+                  "# whose row is force_N; larger: the low edge of a tilted cup, smaller: the high one), no vacuum; one row per angle,",
+                  "# one column per depth_m of the edge's rest face past the surface",
+                  "edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["edge_angle_rad"]) + "]",
+                  "force_by_angle_N = [" + ", ".join(arr(r) for r in tab["force_by_angle_N"]) + "]"]
     sw = tab.get("swing")
     if sw:
         lines += ["# inertial swing of a free lip edge (model.reduced_lip.swing; swing_from_full): one lip side clamped to a fixed",

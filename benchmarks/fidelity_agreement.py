@@ -299,7 +299,7 @@ def _fmt(x, nd=3):
 
 
 def _grippers(summary):
-    return [g for g in summary if g not in ("overall", "disagreements", "categories", "robust")]
+    return [g for g in summary if g not in ("overall", "disagreements", "categories", "robust", "holdout")]
 
 
 def _pct(x) -> str:
@@ -329,6 +329,40 @@ def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | 
                      f"{100 * lo:.1f}-{100 * hi:.1f} % | {a['mode_agree']} ({100 * a['mode_fraction']:.1f} %) |")
     verdict = "meets" if ov["outcome_fraction"] >= REQUIRED_AGREEMENT else "does NOT meet"
     lines += ["", f"Overall outcome agreement {100 * ov['outcome_fraction']:.1f} %: {verdict} the 97 % requirement.", ""]
+    ho = summary.get("holdout")
+    if ho:
+        def cell(x):
+            lo, hi = x["outcome_wilson95"]
+            return f"{x['outcome_agree']}/{x['n']} ({100 * x['outcome_fraction']:.1f} %, Wilson {100 * lo:.1f}-{100 * hi:.1f} %)"
+
+        gs = sorted(ho["all_sets_per_gripper"])
+        lines += ["### Independent sets", "",
+                  "Latin hypercubes over the same box with other seeds, reduced and full model at their production "
+                  "settings (outcome only). The main set above has been used to trace disagreements while the models "
+                  "were developed; these have not (unless the notes say otherwise).", "",
+                  "| set | impacts | same outcome | " + " | ".join(gs) + " |", "|---|---|---|" + "---|" * len(gs)]
+        main_pg = {g: summary[g]["agreement"] for g in gs if g in summary}
+        lines.append(f"| main (seed {meta['seed']}) | {ov['n']} | {cell(ov)} | " + " | ".join(
+            f"{main_pg[g]['outcome_agree']}/{main_pg[g]['n']}" for g in gs) + " |")
+        for st in ho["sets"]:
+            x = st["agreement"]
+            lines.append(f"| seed {st['seed']} | {x['n']} | {cell(x)} | " + " | ".join(
+                f"{st['per_gripper'][g]['outcome_agree']}/{st['per_gripper'][g]['n']}" for g in gs) + " |")
+        io, al = ho["independent_only"], ho["all_sets"]
+        lines.append(f"| independent sets together | {io['n']} | {cell(io)} | " + " | ".join(
+            f"{ho['independent_per_gripper'][g]['outcome_agree']}/{ho['independent_per_gripper'][g]['n']}" for g in gs) + " |")
+        lines.append(f"| all sets | {al['n']} | {cell(al)} | " + " | ".join(
+            f"{ho['all_sets_per_gripper'][g]['outcome_agree']}/{ho['all_sets_per_gripper'][g]['n']}" for g in gs) + " |")
+        v2 = "meets" if al["outcome_fraction"] >= REQUIRED_AGREEMENT else "does NOT meet"
+        lines += ["", f"Over all sets: {100 * al['outcome_fraction']:.1f} %, {v2} the 97 % requirement; "
+                      f"independent sets alone {100 * io['outcome_fraction']:.1f} %.", "",
+                  "| set | gripper | # | dv_zs [m/s] | dv_ys [m/s] | phi_e [deg] | reduced | full |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for st in ho["sets"]:
+            for d in st["disagreements"]:
+                lines.append(f"| seed {st['seed']} | {d['gripper']} | {d['index']} | {d['dv_zs']:.3f} | {d['dv_ys']:.3f} | "
+                             f"{d['phi_e_deg']:.1f} | {d['reduced']} | {d['full']} |")
+        lines.append("")
     for key in ["overall"] + _grippers(summary):
         cm = summary[key]["confusion"]
         lines += [f"### Confusion matrix, {key} (rows reduced, columns full)", "",
@@ -445,6 +479,9 @@ def main(argv=None) -> int:
                     help="re-run the first K points per gripper with the reduced model at a quarter of its step")
     ap.add_argument("--full-step-check", type=int, default=0, metavar="K",
                     help="re-run the first K points per gripper with the full model at half its step")
+    ap.add_argument("--holdout-seeds", type=int, nargs="*", default=[], metavar="S",
+                    help="also run independent Latin hypercubes with these seeds (outcome agreement only)")
+    ap.add_argument("--holdout-n", type=int, default=64, help="impacts per gripper of each independent set")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "fidelity"))
     ap.add_argument("--note", action="append", default=[], help="free-text note for the report (repeatable)")
     ap.add_argument("--no-characteristic", action="store_true", help="skip the static lip force-compression comparison")
@@ -487,9 +524,16 @@ def main(argv=None) -> int:
                                  fidelities=("full",), tag="-half-step")
         for t in fstep_tasks:
             t["overrides"] = dict(t["overrides"] or {}, **{"model:solver.step_size": h_half})
+    hold_tasks = {}
+    for sd in a.holdout_seeds:
+        if sd == a.seed:
+            ap.error(f"--holdout-seeds: {sd} is the main set's seed")
+        hold_tasks[sd] = make_tasks(validation_set(a.holdout_n, sd), a.grippers, phi_s_deg=a.phi_s,
+                                    lip_elements=a.lip_elements, tag=f"-seed{sd}")
     load0 = _load()
     t0 = time.perf_counter()
-    results = run_tasks(tasks + check_tasks + step_tasks + fstep_tasks, a.workers)
+    results = run_tasks(tasks + check_tasks + step_tasks + fstep_tasks + [t for v in hold_tasks.values() for t in v],
+                        a.workers)
     wall = time.perf_counter() - t0
     rows = pair_rows(tasks, results)
     summary = summarise(rows)
@@ -529,6 +573,23 @@ def main(argv=None) -> int:
         if both:
             full_step_check["reduced_fine_vs_fine"] = agreement(both, "reduced_fine", "fine")
     summary["robust"] = robust_agreement(rows, element_check, step_check)
+    if hold_tasks:
+        sets = []
+        every = list(rows)
+        for sd, ts in hold_tasks.items():
+            hr = pair_rows(ts, results)
+            every += hr
+            hs = summarise(hr)
+            sets.append({"seed": sd, "n": a.holdout_n, "agreement": hs["overall"]["agreement"],
+                         "per_gripper": {g: hs[g]["agreement"] for g in _grippers(hs)},
+                         "disagreements": hs["disagreements"], "rows": hr})
+        summary["holdout"] = {"sets": sets, "all_sets": agreement(every),
+                              "all_sets_per_gripper": {g: agreement([r for r in every if r["gripper"] == g])
+                                                       for g in sorted({r["gripper"] for r in every})},
+                              "independent_only": agreement([r for st in sets for r in st["rows"]]),
+                              "independent_per_gripper": {
+                                  g: agreement([r for st in sets for r in st["rows"] if r["gripper"] == g])
+                                  for g in sorted({r["gripper"] for r in every})}}
     meta = {"n": a.n, "seed": a.seed, "grippers": [Path(g).stem for g in a.grippers], "phi_s_deg": a.phi_s,
             "lip_elements": a.lip_elements, "workers": a.workers, "total_wall_s": wall,
             "machine": f"{platform.processor() or platform.machine()}, Python {platform.python_version()}",
@@ -542,6 +603,10 @@ def main(argv=None) -> int:
                                                     "rows": rows}, indent=1, default=str))
     write_markdown(out.with_suffix(".md"), meta, summary, element_check, characteristic, step_check, full_step_check)
     ov = summary["overall"]["agreement"]
+    if "holdout" in summary:
+        al = summary["holdout"]["all_sets"]
+        print(f"all sets (main + independent seeds {', '.join(str(x['seed']) for x in summary['holdout']['sets'])}): "
+              f"{al['outcome_agree']}/{al['n']} = {100 * al['outcome_fraction']:.1f} %")
     print(f"outcome agreement: {ov['outcome_agree']}/{ov['n']} = {100 * ov['outcome_fraction']:.1f} % "
           f"(Wilson 95 % {100 * ov['outcome_wilson95'][0]:.1f}-{100 * ov['outcome_wilson95'][1]:.1f} %); "
           f"outcome+mode {100 * ov['mode_fraction']:.1f} %")

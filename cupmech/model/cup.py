@@ -5,7 +5,8 @@ mouth centre on the lip plane, ``n`` is the cup direction n_c of paper Eq. (2) (
 towards the surface) and ``u`` the lateral axis. The rigid holder carries:
 
 * **two lip edges** ``s = +1 / -1`` (the two sides of the cross-section). Each is a massless
-  pseudo-rigid-body (PRB) cantilever of the cone skirt: root at ``(s r0, -h_l)``, rest direction at
+  pseudo-rigid-body (PRB) cantilever of the cone skirt (a free edge adds the inertial swing of
+  the ANCF lip's first mode, ``model.reduced_lip.swing``, :func:`_lip_swing`): root at ``(s r0, -h_l)``, rest direction at
   the cone angle ``alpha0`` from ``n``, tip at ``(s R_tip, 0)``. The skirt rotates about the
   characteristic pivot at ``(1 - gamma) L`` from the root (Howell's PRB model, gamma = 0.85,
   K_Theta = 2.65) against

@@ -127,9 +127,10 @@ def test_edge_force_interpolates_between_lip_angles():
     x = 2.2e-3
     f = [_interp(d, row, x) for row in nb]
     b = 0.3 * ba[2] + 0.7 * ba[3]
-    assert _edge_force(cst, td, b, x) == pytest.approx(0.3 * f[2] + 0.7 * f[3], rel=1e-5)
-    assert _edge_force(cst, td, ba[0] - 0.2, x) == pytest.approx(f[0], rel=1e-12)
-    assert _edge_force(cst, td, ba[-1] + 0.2, x) == pytest.approx(f[-1], rel=1e-12)
+    # the kernel takes the height component of the lip's rest direction, ey = -sin(beta)
+    assert _edge_force(cst, td, -math.sin(b), x) == pytest.approx(0.3 * f[2] + 0.7 * f[3], rel=1e-5)
+    assert _edge_force(cst, td, -math.sin(ba[0] - 0.2), x) == pytest.approx(f[0], rel=1e-12)
+    assert _edge_force(cst, td, -math.sin(ba[-1] + 0.2), x) == pytest.approx(f[-1], rel=1e-12)
 
 
 @pytest.mark.parametrize("tilt", [10.0, 20.0])

@@ -772,15 +772,16 @@ def _free_angle(cst, tab_d, tab_p, dp):
 
 
 @njit
-def _edge_force(cst, tab_d, beta, d):
+def _edge_force(cst, tab_d, ey, d):
     """Static force [N] of a lip edge pressed by ``d`` [m] (rest face past the surface) whose
-    lip meets the surface at the angle ``beta`` [rad] (35 deg for an aligned cup): the ANCF
-    table at that angle, linear between the tabulated angles and clamped at their ends; the
-    aligned cup's row without the angle table."""
+    lip's rest direction has the height component ``ey`` (< 0: towards the surface), i.e. meets
+    the surface at the angle ``beta = asin(-ey)`` (35 deg for an aligned cup): the ANCF table at
+    that angle, linear between the tabulated angles and clamped at their ends; the aligned cup's
+    row without the angle table."""
     nb = int(cst[_C_NB])
     if nb == 0:
         return _interp(tab_d[0], tab_d[1], d)
-    x = (beta - cst[_C_B0]) / cst[_C_DB]
+    x = (math.asin(min(max(-ey, -1.0), 1.0)) - cst[_C_B0]) / cst[_C_DB]
     if x <= 0.0:
         return _interp(tab_d[0], tab_d[3], d)
     if x >= nb - 1:
@@ -868,6 +869,21 @@ def _swing_touch(s, k, au, an, deficit):
 
 
 @njit
+def _free_edge(s, k, h, au, an, rough):
+    """Lip edge ``k`` off the contact law at the height ``h`` [m] of its (rest or steepened) face:
+    its swing added, a swing reaching the surface touching it (:func:`_swing_touch`); sets the
+    edge's gap and flag and returns whether it is on the surface (within ``rough``)."""
+    g = h + _swing_dy(s, k, au, an)
+    if g < 0.0:
+        _swing_touch(s, k, au, an, -g)
+        g = 0.0
+    s[S_GAP0 + k] = g
+    on = g <= rough
+    s[S_EDGE0 + k] = 1.0 if on else 0.0
+    return on
+
+
+@njit
 def _swing_reset(s, k):
     i = S_SW_E0 + 4 * k
     s[i] = s[i + 1] = s[i + 2] = s[i + 3] = 0.0
@@ -916,19 +932,8 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         if vol_section:
             s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_free, b_free)
         _release_contacts(s)
-        g0 = t0p + _swing_dy(s, 0, uy, ny)
-        g1 = t0m + _swing_dy(s, 1, -uy, ny)
-        if g0 < 0.0:
-            _swing_touch(s, 0, uy, ny, -g0)
-            g0 = 0.0
-        if g1 < 0.0:
-            _swing_touch(s, 1, -uy, ny, -g1)
-            g1 = 0.0
-        s[S_GAP0], s[S_GAP1] = g0, g1
-        e0 = g0 <= rough
-        e1 = g1 <= rough
-        s[S_EDGE0] = 1.0 if e0 else 0.0
-        s[S_EDGE1] = 1.0 if e1 else 0.0
+        e0 = _free_edge(s, 0, t0p, uy, ny, rough)
+        e1 = _free_edge(s, 1, t0m, -uy, ny, rough)
         s[S_SEALED] = 1.0 if (e0 and e1) else 0.0
         s[S_F_TRIG] = s[S_DELTA] = s[S_F_NORMAL] = 0.0
         s[S_FN_EDGE0] = s[S_FN_EDGE1] = 0.0
@@ -950,12 +955,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             pass
         elif t0y >= reach_p:
             s[ia + 1] = 0.0
-            gk = t0y + _swing_dy(s, k, sg * uy, ny)
-            if gk < 0.0:
-                _swing_touch(s, k, sg * uy, ny, -gk)
-                gk = 0.0
-            s[S_GAP0 + k] = gk
-            s[S_EDGE0 + k] = 1.0 if gk <= rough else 0.0
+            _free_edge(s, k, t0y, sg * uy, ny, rough)
         else:
             rx = Cx + r0 * usx - h_l * nx
             ex = sa0 * usx + ca0 * nx
@@ -970,12 +970,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 ty_free = py + rho * (ey * math.cos(b_free) + fy * math.sin(b_free))
                 if ty_free >= 0.0:
                     s[ia + 1] = 0.0
-                    gk = ty_free + _swing_dy(s, k, sg * uy, ny)
-                    if gk < 0.0:
-                        _swing_touch(s, k, sg * uy, ny, -gk)
-                        gk = 0.0
-                    s[S_GAP0 + k] = gk
-                    s[S_EDGE0 + k] = 1.0 if gk <= rough else 0.0
+                    _free_edge(s, k, ty_free, sg * uy, ny, rough)
                     continue
             _swing_reset(s, k)
             s[S_EDGE0 + k] = 1.0
@@ -1025,9 +1020,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 # the pressure share in proportion to how far it reaches past it
                 pen_d = -t0y
                 if pen_d >= 0.0:
-                    # the lip's rest direction meets the surface at beta (ey < 0: towards it)
-                    beta = math.asin(-ey if -1.0 < -ey < 1.0 else (1.0 if ey < 0.0 else -1.0))
-                    n0 = _edge_force(cst, tab_d, beta, pen_d) + dp * w_p * _interp(tab_d[0], tab_d[2], pen_d)
+                    n0 = _edge_force(cst, tab_d, ey, pen_d) + dp * w_p * _interp(tab_d[0], tab_d[2], pen_d)
                 else:
                     ext = t0y - ty_free if b_free < 0.0 else 0.0
                     n0 = dp * w_p * tab_d[2, 0] * (1.0 - t0y / ext) if ext > 0.0 else 0.0

@@ -42,20 +42,46 @@ def _lip_tips(cup):
     return tips
 
 
-def _ground_lips(mbs, cup, model, surface, plane, lip_elements):
-    """Both ANCF lip sides (+1, -1) of a cup fixed to the ground as in :func:`_lip_tips`, in
-    active-set contact with ``plane``; returns their handles."""
+def _ground_lips(mbs, cup, model, surface, plane, lip_elements, sides=(+1, -1), **lip_kw):
+    """The ANCF lip ``sides`` (both by default) of a cup fixed to the ground as in
+    :func:`_lip_tips`, in active-set contact with ``plane`` (``lip_kw``: more arguments of
+    :func:`cupmech.model.lip.add_ancf_lip`); returns their handles."""
     from exudyn.itemInterface import ObjectGround
 
     from cupmech.model.lip import add_ancf_lip, lip_mount
 
     og = mbs.AddObject(ObjectGround())
     hs = []
-    for side in (+1, -1):
+    for side in sides:
         root, ang = lip_mount(cup, side)
         hs.append(add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surface,
-                               plane=plane, side=side, n_elements=lip_elements, active_set=True))
+                               plane=plane, side=side, n_elements=lip_elements, active_set=True, **lip_kw))
     return hs
+
+
+def _press_samples(mbs, ss, model, hs, depths_mm, speed):
+    """Drive a pressing experiment (a surface moving at ``speed`` along its normal, first touch
+    0.1 mm ahead) through ``depths_mm``; per lip of ``hs`` the median normal force [N] and seal
+    gap [m] (>= 0) at each depth. Each value is the median of five samples 0.05 mm apart around
+    the depth: the contact points of the discretised lip switch one by one, which makes a
+    single sample jump."""
+    import numpy as np
+
+    forces = [[] for _ in hs]
+    gaps = [[] for _ in hs]
+    t0 = 0.0
+    for d in depths_mm:
+        fs = [[] for _ in hs]
+        gs = [[] for _ in hs]
+        for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
+            t0 = _solve_span(mbs, ss, model, t0, (1e-3 * max(d + dd, 0.0) + 1e-4) / speed)
+            for i, h in enumerate(hs):
+                fs[i].append(float(h.normal_force(mbs)))
+                gs[i].append(max(float(h.seal_gap(mbs)), 0.0))
+        for i in range(len(hs)):
+            forces[i].append(float(np.median(fs[i])))
+            gaps[i].append(float(np.median(gs[i])))
+    return forces, gaps
 
 
 def _press_settings(mbs, hs, model, pressure=None):
@@ -116,22 +142,8 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
     sc, mbs = _exu.new_system()
     hs = _ground_lips(mbs, cup, model, surface, plane, lip_elements)
     ss = _press_settings(mbs, hs, model, (lambda t: dp) if dp else None)
-    out = {"depth_mm": list(depths_mm), "N+": [], "N-": [], "gap+": [], "gap-": []}
-    t0 = 0.0
-    # each value is the median of five samples 0.05 mm apart around the depth: the contact
-    # points of the discretised lip switch one by one, which makes a single sample jump
-    for d in depths_mm:
-        fs = {"+": [], "-": []}
-        gs = {"+": [], "-": []}
-        for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
-            t0 = _solve_span(mbs, ss, model, t0, (1e-3 * max(d + dd, 0.0) + 1e-4) / speed)
-            for h, key in zip(hs, ("+", "-")):
-                fs[key].append(float(h.normal_force(mbs)))
-                gs[key].append(max(float(h.seal_gap(mbs)), 0.0))
-        for key in ("+", "-"):
-            out["N" + key].append(float(np.median(fs[key])))
-            out["gap" + key].append(float(np.median(gs[key])))
-    return out
+    (fp, fm), (gp, gm) = _press_samples(mbs, ss, model, hs, depths_mm, speed)
+    return {"depth_mm": list(depths_mm), "N+": fp, "N-": fm, "gap+": gp, "gap-": gm}
 
 
 def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, lip_elements: int | None = 4,
@@ -141,32 +153,20 @@ def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, 
     the high one); returns the edge's normal force [N] at each depth [mm] of its rest face past
     the surface (the median of five samples 0.05 mm apart, as :func:`full_lip_response`)."""
     import numpy as np
-    from exudyn.itemInterface import ObjectGround
 
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount, lip_section
+    from cupmech.model.lip import Plane, lip_section
 
     cup, model, surface = _designs(model, cup, surface)
     sec = lip_section(cup)
     # tilting the plane by tau steepens side +1 (the lowered edge) by tau
     n = _plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle))
-    root, ang = lip_mount(cup, +1)
-    tip = np.asarray(root) + sec.length * np.array([math.cos(ang), math.sin(ang)])
-    lam = float(tip @ np.asarray(n)) - 0.5 * sec.thickness - 1e-4
+    lam = float(_lip_tips(cup)[0] @ np.asarray(n)) - 0.5 * sec.thickness - 1e-4
     plane = Plane(point=(lam * n[0], lam * n[1]), normal=n, velocity=(speed * n[0], speed * n[1]))
     sc, mbs = _exu.new_system()
-    og = mbs.AddObject(ObjectGround())
-    h = add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surface,
-                     plane=plane, side=+1, n_elements=lip_elements, active_set=True)
-    ss = _press_settings(mbs, [h], model, None)
-    out, t0 = [], 0.0
-    for d in depths_mm:
-        fs = []
-        for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
-            t0 = _solve_span(mbs, ss, model, t0, (1e-3 * max(d + dd, 0.0) + 1e-4) / speed)
-            fs.append(float(h.normal_force(mbs)))
-        out.append(float(np.median(fs)))
-    return out
+    hs = _ground_lips(mbs, cup, model, surface, plane, lip_elements, sides=(+1,))
+    ss = _press_settings(mbs, hs, model, None)
+    return _press_samples(mbs, ss, model, hs, depths_mm, speed)[0][0]
 
 
 def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *,
@@ -393,21 +393,16 @@ def swing_from_full(lip_elements: int = 4, accel: float = SWING_ACCEL, duration:
     import numpy as np
 
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount
+    from cupmech.model.lip import Plane
 
     cup, model, surface = _designs()
-    root, ang = lip_mount(cup, +1)
     # lipfit's frame: cup axis along -y, side +1 radial along +x
     frames = {"u": (1.0, 0.0), "n": (0.0, -1.0)}
     cols, fits = {}, {}
     for name, (gx, gy) in frames.items():
         sc, mbs = _exu.new_system()
-        from exudyn.itemInterface import ObjectGround
-
-        og = mbs.AddObject(ObjectGround())
-        h = add_ancf_lip(mbs, body=og, root_local=root, angle_local=ang, cup=cup, model=model, surface=surface,
-                         plane=Plane(point=(0.0, -0.05), normal=(0.0, 1.0)), side=+1, n_elements=lip_elements,
-                         active_set=True, gravity=(accel * gx, accel * gy), foundation=foundation)
+        h, = _ground_lips(mbs, cup, model, surface, Plane(point=(0.0, -0.05), normal=(0.0, 1.0)), lip_elements,
+                          sides=(+1,), gravity=(accel * gx, accel * gy), foundation=foundation)
         mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(h.update_contact_set(mbs, t=t)), -1.0])
         mbs.Assemble()
         tip0 = np.asarray(h.tip_position(mbs), dtype=float)[:2]

@@ -51,15 +51,10 @@ def test_outcome_at_phi_e_5_is_held_at_the_finer_steps(runs):
     assert {(r.outcome, r.mode) for r in runs[1:]} == {("success", "held")}
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known since impact-0.8.0: at the production step 2e-4 s the phi_e = 5 deg impact ends as "
-    "v_failure/peel. The run reaches the end of the dynamic phase (0.25 s) with the wheel still "
-    "rolling to its stop and a third cup touching with its trigger open, so the line's vacuum "
-    "is low; the outcome is read from that end state. With the lip swing the third cup "
-    "(rear/neg) seals 1 ms earlier (111 ms), the late phase diverges and the end state no "
-    "longer holds. phi_e = 0, 2.5, 7.5 and 10 deg give success/held at all five steps 2e-4 .. "
-    "1.25e-5 s, with and without the swing"))
 def test_outcome_at_phi_e_5_is_held_at_the_production_step(runs):
+    # impact-0.8.0 ended this run at 0.25 s with the wheel still rolling and read the outcome
+    # from that moving end state (peel at 2e-4 s, held at the finer steps; a strict xfail);
+    # since impact-0.9.0 the dynamic phase lasts until the system is at rest (0.6 s at most)
     assert (runs[0].outcome, runs[0].mode) == ("success", "held")
 
 

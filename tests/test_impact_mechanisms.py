@@ -260,3 +260,16 @@ def test_regression_wheel_between_two_cups_hands_over():
     # hold, 15 deg peels in impact-0.4.0; benchmarks/results/fidelity.md shows how sensitive
     # such outcomes are to the step and the lip model)
     assert r.seal_time_s is not None and r.outcome in ("success", "v_failure")
+
+
+def test_mechanism_swing_after_the_thrust_cut_peels_a_lone_rear_cup():
+    """Perched on one cup only (rear/neg, phi_e = 20 deg at the paper's 70 deg condition) the
+    airframe hangs from it once the thrust is cut: gravity swings it about the cup, its outline
+    comes down onto the surface (a lean, not a collision: the perch came first) and the swing
+    pries the cup off. The post-perch phase is simulated, not judged at a fixed time: before
+    impact-0.9.0 this run ended at 0.25 s, mid-swing, as held."""
+    r = simulate_impact("md_gripper.toml", phi_s=D(70), dv_ys=0.3, dv_zs=-0.5, phi_e=D(20.0))
+    assert (r.outcome, r.mode) == ("v_failure", "peel"), r.to_dict()
+    assert r.perch_time_s is not None and r.perch_time_s < 0.05
+    assert r.lean_time_s is not None and r.lean_time_s > r.perch_time_s + 0.1
+    assert r.sim_time_s > 0.3

@@ -136,3 +136,44 @@ def test_cli_json(capsys):
         main(["impact", "--phi-s", "200", "--dv-ys", "0", "--dv-zs", "-1", "--phi-e", "0"])
     assert exc.value.code == 2
     assert "--phi-s" in capsys.readouterr().err
+
+
+def test_held_means_at_rest_on_the_cups():
+    """``success``/``held`` ends the run once the system has been at rest on its cups for
+    ``hold_time`` (since impact-0.9.0; before, one instant at rest after 0.25 s at most decided).
+    The last ``hold_time`` of the recorded history is at rest, and the run ended before
+    ``end_time``."""
+    import numpy as np
+
+    m = cupmech_model()
+    r = simulate_impact("md_gripper.toml", phi_s=D(70), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, record=True)
+    assert (r.outcome, r.mode) == ("success", "held")
+    assert r.sim_time_s < m.solver.end_time - 1e-9
+    df = r.to_pandas()
+    tail = df[df.t >= r.sim_time_s - m.solver.hold_time + 2 * r.step_size_s]
+    speed = np.hypot(tail.vy, tail.vz)
+    assert len(tail) >= 10 and speed.max() < m.solver.rest_speed
+    # a sealed cup holds the airframe by its vacuum at the end
+    gauges = [c for c in df.columns if c.endswith(":gauge")]
+    assert tail[gauges].min(axis=1).max() < -10e3
+
+
+def cupmech_model():
+    from cupmech.design import load_model_params
+
+    return load_model_params()
+
+
+def test_airframe_touching_the_surface_is_a_collision_only_before_the_perch():
+    """The outcome reads the record: an outline contact before any perch is the paper's
+    attitude failure; after the perch the airframe leaning on the surface is not, the seal
+    decides (held, or peel when it is lost)."""
+    from cupmech.model.impact import ImpactRecord
+    from cupmech.simulate.outcome import classify
+
+    base = dict(t_contact=0.001, t_activation=0.005, t_seal=0.006, ever_sealed=["rear/neg"])
+    assert classify(ImpactRecord(**base, t_collision=0.01)) == ("a_failure", "collision")
+    perched = dict(base, t_perch=0.02, t_lean=0.3, sealed_cups_end=["rear/neg"])
+    assert classify(ImpactRecord(**perched, held=True)) == ("success", "held")
+    lost = dict(perched, sealed_cups_end=[], seal_losses=[(0.4, "rear/neg", -0.4, -0.1)])
+    assert classify(ImpactRecord(**lost)) == ("v_failure", "peel")

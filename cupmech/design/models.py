@@ -298,7 +298,7 @@ class ModelSolver(_Section):
     spectral_radius: Q("1", ge=0, le=1)
     end_time: Q("s", gt=0, le=10)
     hold_time: Q("s", gt=0, le=10) = 0.05
-    rest_speed: Q("m/s", gt=0, le=10) = 0.05
+    rest_speed: Q("m/s", gt=0, le=10) = 0.1
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
     load_predictor: Q("1", ge=0, le=1) = 1.0
 

@@ -116,6 +116,7 @@ class ImpactRecord:
     t_seal: float | None = None
     t_perch: float | None = None
     t_collision: float | None = None
+    t_lean: float | None = None
     separated: bool = False
     never_contacted: bool = False
     held: bool = False
@@ -129,6 +130,7 @@ class ImpactRecord:
     final_adhesion: float = 0.0
     final_speed: float = 0.0
     hold_ok_end: bool = False
+    attached_end: bool = False
     build_time: float = 0.0
     solve_time: float = 0.0
     history: dict | None = None
@@ -342,6 +344,8 @@ class ImpactModel:
         self._O = np.zeros((len(self.outline), 2))      # outline contacts' (anchor, active)
         self._prev_sealed = set()
         self._peak_done = False
+        self._t_rest = None
+        self._cup_names = [cu.name for cu in self.cups]
         self._rebase = self.cc.vol_section
         mbs.SetPreStepUserFunction(self._prestep)
 
@@ -463,20 +467,28 @@ class ImpactModel:
         in_contact = fn_tot > 0.0 or any_edge
         if in_contact and rec.t_contact is None:
             rec.t_contact = t
-        if f_air > 0.0 and rec.t_collision is None:
-            rec.t_collision = t
+        if f_air > 0.0:
+            # the airframe touching the surface before any perch is the paper's attitude failure
+            # (Sec. IV-D, Fig. 13c: the collision keeps the cups from sealing); once perched,
+            # the airframe leaning on the surface under its weight is part of hanging on the
+            # cups, and whether the seal survives it is simulated on
+            if rec.t_perch is None:
+                if rec.t_collision is None:
+                    rec.t_collision = t
+            elif rec.t_lean is None:
+                rec.t_lean = t
         adhesion = 0.0
         sealed_names = []
         thr = cc.gap_threshold
         area = cc.mouth_area
-        for cu, gp in zip(self.cups, gauge):
-            st = cu.state
-            if rec.t_activation is None and st.delta >= thr:
-                rec.t_activation = t
-            if st.sealed:
-                sealed_names.append(cu.name)
-                if cu.name not in rec.ever_sealed:
-                    rec.ever_sealed.append(cu.name)
+        S = self._S
+        if rec.t_activation is None and S[:, _cup.S_DELTA].max() >= thr:
+            rec.t_activation = t
+        for name, sealed, gp in zip(self._cup_names, S[:, _cup.S_SEALED].tolist(), gauge):
+            if sealed:
+                sealed_names.append(name)
+                if name not in rec.ever_sealed:
+                    rec.ever_sealed.append(name)
                 if rec.t_seal is None:
                     rec.t_seal = t
                 if gp < 0.0:
@@ -496,16 +508,26 @@ class ImpactModel:
             rec.perch_cup = ",".join(sealed_names)
             mbs.SetLoadParameter(self.air.load_thrust, "loadVector", [0.0, 0.0, 0.0])
         speed = math.hypot(a.vx, a.vy)
+        attached = adhesion > 0.0
         rec.final_adhesion = adhesion
         rec.final_speed = speed
         rec.sealed_cups_end = sealed_names
         rec.hold_ok_end = ok
+        rec.attached_end = attached
         solver = self.s.model.solver
+        # at rest on the cups: a sealed cup below ambient and the airframe slower than
+        # rest_speed, continuously (a swing's turning point is at rest for an instant only; a
+        # small rocking on the cups' silicone about the centre of mass is rest)
+        if attached and speed < solver.rest_speed:
+            if self._t_rest is None:
+                self._t_rest = t
+        else:
+            self._t_rest = None
         if rec.t_collision is not None:
             return False
         if rec.t_perch is not None:
             if t - rec.t_perch >= solver.hold_time:
-                if ok and speed < solver.rest_speed:
+                if self._t_rest is not None and t - self._t_rest >= solver.hold_time:
                     rec.held = True
                     return False
                 if not sealed_names:

@@ -17,7 +17,7 @@ from cupmech.errors import CupmechInputError
 __all__ = ["MODEL_VERSION", "ImpactResult", "simulate_impact", "FIDELITIES", "load_impact_designs"]
 
 #: Version of the impact physics; bump whenever a change can alter an outcome or a metric.
-MODEL_VERSION = "impact-0.8.0"
+MODEL_VERSION = "impact-0.9.0"
 
 FIDELITIES = ("reduced", "full")
 
@@ -53,6 +53,7 @@ class ImpactResult:
     steps: int
     step_size_s: float
     detail: str = ""
+    lean_time_s: float | None = None
     history: dict | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
@@ -223,7 +224,7 @@ def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_y
         model_version=MODEL_VERSION, fidelity=fidelity,
         phi_s=phi_s, surface_speed=surface_speed, dv_ys=dv_ys, dv_zs=dv_zs, phi_e=phi_e,
         sim_time_s=float(rec.t_end), steps=int(rec.steps), step_size_s=float(m.h),
-        detail=rec.diverged_reason,
+        detail=rec.diverged_reason, lean_time_s=since(rec.t_lean),
         history=rec.history if record else None,
     )
     for k in ("peak_normal_force_N", "min_pressure_Pa", "slider_angle_max_deg"):

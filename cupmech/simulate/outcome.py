@@ -6,10 +6,17 @@ mechanics did, recorded in :class:`cupmech.model.impact.ImpactRecord`:
 ``diverged`` / ``solver``
     the integrator failed or a non-finite state appeared (never reported as success).
 ``a_failure`` / ``collision``
-    the airframe outline touched the surface (paper Fig. 13c).
+    the airframe outline touched the surface before any cup perched (paper Fig. 13c: the
+    collision keeps the cups from sealing). After the perch the airframe may lean on the surface
+    while it hangs on its cups; that is no failure by itself (the paper's success is "attached
+    over 2 s"), the run goes on and the seal decides.
 ``success`` / ``held``
-    a cup sealed, its simulated vacuum passed the Sec. IV-D load check (perch, thrust cut), and
-    after the hold phase the seal and the load check still held with the system at rest.
+    a cup sealed and its simulated vacuum passed the Sec. IV-D load check (the perch: the thrust
+    is cut), and then the system came to rest on its cups: a sealed cup below ambient pressure
+    and every point of the airframe slower than ``model.solver.rest_speed`` for
+    ``model.solver.hold_time`` (the paper's success is "attached over 2 s"; at rest, attached,
+    the simulated forces balance, so nothing is left to change). A run that reaches
+    ``model.solver.end_time`` perched and still attached but moving counts as held too.
 ``a_failure`` / ``no_seal``
     the cups touched the surface but no cup ever had both lip edges on it: the angle could not
     be accommodated.
@@ -39,8 +46,8 @@ def classify(rec) -> tuple[str, str]:
         return "a_failure", "collision"
     if rec.held:
         return "success", "held"
-    if rec.t_perch is not None and rec.hold_ok_end and rec.sealed_cups_end:
-        # perched and still holding when the dynamic phase ended (slow residual motion)
+    if rec.t_perch is not None and rec.attached_end and rec.sealed_cups_end:
+        # perched and still attached when the dynamic phase ended (slow residual motion)
         return "success", "held"
     if rec.t_contact is None or rec.never_contacted:
         return "v_failure", "no_activation"

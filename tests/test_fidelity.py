@@ -262,8 +262,9 @@ def test_agreement_reduced_reproduces_full_on_validation_subset():
     spread over (dv_zs, dv_ys, phi_e). Subset: a 16-point Latin hypercube per gripper (the
     documented 2 x 64-point run is benchmarks/fidelity_agreement.py). With 32 impacts one
     disagreement already gives 96.9 %, so this asserts that all of them agree; see
-    benchmarks/results/fidelity.md for the measured figures. Fails on impact-0.8.0: 29/32 (the
-    benchmark's independent sets, 3 x 128 impacts: 94.0 %)."""
+    benchmarks/results/fidelity.md for the measured figures. Fails on impact-0.9.0: 29/32, three
+    MD impacts (as on impact-0.8.0; the benchmark's independent sets, 3 x 128 impacts: 95.8 %,
+    94.0 % on impact-0.8.0)."""
     pts = fa.validation_set(16, seed=11)
     tasks = fa.make_tasks(pts, fa.GRIPPERS, lip_elements=4)
     results = fa.run_tasks(tasks, workers=2, progress=False)

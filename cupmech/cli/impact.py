@@ -37,6 +37,8 @@ def _text(r) -> str:
         f"peak normal force: {f(r.peak_normal_force_N, 'N')}",
         f"activation time: {f(r.activation_time_s, 'ms', 1e3)} after first contact",
         f"seal time: {f(r.seal_time_s, 'ms', 1e3)} after first contact",
+        f"perch time (thrust cut): {f(r.perch_time_s, 'ms', 1e3)} after first contact",
+        f"airframe leaning on the surface: {f(r.lean_time_s, 'ms', 1e3)} after first contact",
         f"min pressure: {f(r.min_pressure_Pa, 'kPa', 1e-3)}",
         f"slider angle max: {f(r.slider_angle_max_deg, 'deg')}",
         f"simulated {f(r.sim_time_s, 'ms', 1e3)} in {r.steps} steps, wall {f(r.wall_time_s, 'ms', 1e3)} ({r.fidelity}, {r.model_version})",

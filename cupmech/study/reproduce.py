@@ -200,11 +200,12 @@ def build_report(summaries: list[dict], out: Path, wall_time_s: float, plots: li
     model_p = float(sum(pmins) / len(pmins)) if pmins else None
     rows.append({"section": "pressure", "quantity": "reached within the simulated hold", "paper": paper_p, "model": model_p,
                  "kind": "predicted", "difference": None if model_p is None else model_p - paper_p})
-    md.append(f"| mean lowest cup pressure reached in the simulated impacts that succeeded (transient, hold of "
-              f"a few tens of ms) | {paper_p:.1f} | {'–' if model_p is None else f'{model_p:.1f}'} | "
+    md.append(f"| mean lowest cup pressure reached in the simulated impacts that succeeded (transient, from the "
+              f"impact until the perch is at rest) | {paper_p:.1f} | {'–' if model_p is None else f'{model_p:.1f}'} | "
               f"{'–' if model_p is None else f'{model_p - paper_p:+.1f}'} | predicted |")
-    md += ["", "The paper measured the pressure after the perch had settled; the simulation ends a short hold after the "
-           "perch, so its pressure is still falling towards the steady value.", ""]
+    md += ["", "The paper measured the pressure after the perch had settled. The model's value is the lowest pressure "
+           "of each run: a sealed chamber stretched (its cup pulled from the surface) faster than the line refills it "
+           "through the trigger gap falls below the pump's shut-off vacuum for a while.", ""]
 
     # ---------------------------------------------------------------- load check (closed form)
     lc_tab = load_table("load_check").set_index("quantity")

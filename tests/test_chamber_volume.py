@@ -4,7 +4,9 @@
   reduces to;
 * ``test_definition_*``: the same chamber definition as the full model's ANCF lips
   (:func:`cupmech.model.lip._chamber_half_volumes`), on straight lips sampled as the full model
-  samples its centre lines (no Exudyn needed).
+  samples its centre lines (no Exudyn needed);
+* ``test_validation_*``: the reduced chamber against the ANCF lips' in a quasi-static experiment
+  (:func:`cupmech.model.lipfit.sealed_pull_volumes`).
 """
 
 from __future__ import annotations
@@ -107,3 +109,37 @@ def test_definition_is_continuous_in_the_pose(cc, tilt_deg):
     ys = np.linspace(0.03, -0.002, 3201)
     v = np.array([_section_volume(cst, 0.0, y, math.sin(base), -math.cos(base), 0.0, 0.0) for y in ys])
     assert np.max(np.abs(np.diff(v))) < 25e-9, np.max(np.abs(np.diff(v)))
+
+
+@pytest.fixture(scope="module", params=[20e3, 60e3], ids=["20kPa", "60kPa"])
+def pulled(request):
+    """Chamber volumes at 0 and 2 mm of lift of a sealed cup under the vacuum ``param``:
+    (ANCF lips, reduced lip)."""
+    from cupmech.model.lipfit import sealed_pull_volumes
+
+    return (sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="full"),
+            sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced"))
+
+
+def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
+    """Both lip models keep a cup sealed under 20-60 kPa over 2 mm of lift (the quasi-static
+    pull-off heights are 2.0-3.9 mm, fidelity notes of impact-0.8.0)."""
+    full, red = pulled
+    assert all(np.isfinite(full)) and all(np.isfinite(red)), (full, red)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known model gap (impact-0.9.0): pulled 0 -> 2 mm under 20 / 60 kPa, the ANCF chamber grows by "
+    "43 % / 31 % (1864 -> 2665, 1455 -> 1899 mm^3), the reduced one by 7 % at both (3186 -> 3422 mm^3, "
+    "independent of the vacuum): the ANCF tip stays where friction holds it and the lip stretches, the "
+    "pseudo-rigid tip travels inwards along its arc. So the reduced cup makes too little passive "
+    "vacuum when it is pulled with its trigger shut (fidelity set seed 3, MD #48: -14.6 against "
+    "-27 kPa; the reduced edge lets go, the full cup stays sealed)"))
+def test_validation_sealed_cup_grows_with_the_lift_like_the_ancf_lips(pulled):
+    """A sealed cup pulled off the surface makes its own vacuum from the growth of its chamber,
+    ``p / p0 = V0 / V`` for a shut trigger; tolerance: the relative growth over 2 mm of lift
+    within 30 % of the ANCF lips' (a passive vacuum within ~30 %)."""
+    full, red = pulled
+    g_full, g_red = full[1] / full[0] - 1.0, red[1] / red[0] - 1.0
+    assert g_full > 0.2
+    assert abs(g_red - g_full) <= 0.3 * g_full, (g_red, g_full)

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["full_lip_response", "full_edge_response", "reduced_lip_response", "lip_table_from_full", "swing_from_full", "write_table"]
+__all__ = ["full_lip_response", "full_edge_response", "reduced_lip_response", "lip_table_from_full", "swing_from_full",
+           "sealed_pull_volumes", "write_table"]
 
 def _designs(model=None, cup=None, surface=None):
     from cupmech.design import load_cup, load_model_params, load_surface
@@ -322,6 +323,93 @@ def sealed_volume_ratio(depth_mm: float, dps=REACH_DP, *, lip_elements: int = 4,
         t0 = _solve_span(mbs, ss, model, t0, t_hold + ramp * dp / dp_max)
         vols.append(sum(float(h.chamber_volume(mbs)) for h in hs))
     return [v / vols[0] for v in vols]
+
+
+#: holder lifts [mm] of :func:`sealed_pull_volumes` (surface past the first touch of the rest
+#: face; negative: pressed)
+PULL_LIFTS_MM = (0.0, 0.5, 1.0, 1.5, 2.0)
+
+
+def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "full", depth_mm: float = 1.0,
+                        speed: float = 0.02, ramp: float = 0.03, lip_elements: int = 4, step: float = 2e-4) -> list:
+    """Chamber volume [m^3] of a sealed, vacuum-held aligned cup pulled off the surface.
+
+    The lips of a fixed cup are pressed by a flat surface at ``speed`` to ``depth_mm`` without
+    vacuum, the vacuum ``dp`` [Pa] ramps up over ``ramp`` s (the order of a perch), and the
+    surface then recedes at ``speed``; at each holder lift of ``lifts_mm`` (the surface past the
+    rest face's first touch) the chamber volume of both lips, ``nan`` once an edge has let go.
+    ``fidelity``: ``"full"`` the ANCF lips (:meth:`cupmech.model.lip.LipHandle.chamber_volume`),
+    ``"reduced"`` the pseudo-rigid lip (:func:`cupmech.model.cup.evaluate_cup`, its chamber as
+    ``model.reduced_lip.chamber_volume`` defines it; trigger and rim kept out of the way).
+    A pulled sealed cup makes its own vacuum from this growth (the passive suction that keeps a
+    cup whose trigger is shut on the surface)."""
+    import numpy as np
+
+    cup, model, surface = _designs()
+    out = [math.nan] * len(lifts_mm)
+    if fidelity == "full":
+        from cupmech.model import _exu
+        from cupmech.model.lip import Plane, lip_section
+
+        lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * lip_section(cup).thickness - 1e-4
+        y_press = lam + 1e-4 + 1e-3 * depth_mm
+        t_press = (y_press - lam) / speed
+        t_pull = t_press + 0.005 + ramp + 0.005
+
+        def pos(t):
+            if t < t_press:
+                return lam + speed * t, speed
+            if t < t_pull:
+                return y_press, 0.0
+            return y_press - speed * (t - t_pull), -speed
+
+        def motion(t):
+            y, v = pos(t)
+            return np.array([0.0, y]), np.array([0.0, v])
+
+        sc, mbs = _exu.new_system()
+        hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
+        t_vac = t_press + 0.005
+        ss = _press_settings(mbs, hs, model, lambda t: dp * min(max(t - t_vac, 0.0) / ramp, 1.0))
+        t = _solve_span(mbs, ss, model, 0.0, t_pull)
+        for i, lift in enumerate(lifts_mm):
+            t = _solve_span(mbs, ss, model, t, t_pull + (1e-3 * (depth_mm + lift)) / speed)
+            if max(float(h.seal_gap(mbs)) for h in hs) > 1e-5:
+                break
+            out[i] = sum(float(h.chamber_volume(mbs)) for h in hs)
+        return out
+    if fidelity != "reduced":
+        raise ValueError(f"sealed_pull_volumes: fidelity must be 'full' or 'reduced', got {fidelity!r}")
+    from dataclasses import replace
+
+    from cupmech.model.cup import CupState, cup_constants, evaluate_cup
+
+    c = replace(cup_constants(cup, model), recess=1.0, t_lip=-1.0, stop_depth=1.0, c_lip=0.0)
+    first = c.tip_offset
+    st = CupState(c.rest_volume())
+    mu, rough = surface.contact.mu, surface.contact.roughness_gap
+    kt, ct = model.contact.stiffness, model.contact.damping
+
+    def at(d, vy):
+        evaluate_cup(c, st, 0.0, first - d, 0.0, -1.0, 0.0, first - d + 0.02, 0.0, vy, 0.0, mu, kt, ct, 0.0,
+                     rough, step)
+
+    d = -1e-4
+    while d < 1e-3 * depth_mm:
+        d += speed * step
+        at(d, -speed)
+    n_ramp = max(1, int(round(ramp / step)))
+    for k in range(1, n_ramp + 1):
+        st.dp = dp * k / n_ramp
+        at(d, 0.0)
+    for i, lift in enumerate(lifts_mm):
+        while -d < 1e-3 * lift - 1e-12:
+            d -= speed * step
+            at(d, speed)
+        if not (st.edge_in[0] and st.edge_in[1]):
+            break
+        out[i] = st.volume
+    return out
 
 
 def vacuum_volume_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=REACH_DP):

@@ -129,8 +129,6 @@ class ImpactRecord:
     seal_losses: list = field(default_factory=list)
     final_adhesion: float = 0.0
     final_speed: float = 0.0
-    hold_ok_end: bool = False
-    attached_end: bool = False
     build_time: float = 0.0
     solve_time: float = 0.0
     history: dict | None = None
@@ -508,17 +506,14 @@ class ImpactModel:
             rec.perch_cup = ",".join(sealed_names)
             mbs.SetLoadParameter(self.air.load_thrust, "loadVector", [0.0, 0.0, 0.0])
         speed = math.hypot(a.vx, a.vy)
-        attached = adhesion > 0.0
         rec.final_adhesion = adhesion
         rec.final_speed = speed
         rec.sealed_cups_end = sealed_names
-        rec.hold_ok_end = ok
-        rec.attached_end = attached
         solver = self.s.model.solver
         # at rest on the cups: a sealed cup below ambient and the airframe slower than
         # rest_speed, continuously (a swing's turning point is at rest for an instant only; a
         # small rocking on the cups' silicone about the centre of mass is rest)
-        if attached and speed < solver.rest_speed:
+        if adhesion > 0.0 and speed < solver.rest_speed:
             if self._t_rest is None:
                 self._t_rest = t
         else:

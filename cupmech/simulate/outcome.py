@@ -13,7 +13,7 @@ mechanics did, recorded in :class:`cupmech.model.impact.ImpactRecord`:
 ``success`` / ``held``
     a cup sealed and its simulated vacuum passed the Sec. IV-D load check (the perch: the thrust
     is cut), and then the system came to rest on its cups: a sealed cup below ambient pressure
-    and every point of the airframe slower than ``model.solver.rest_speed`` for
+    and the airframe's centre of mass slower than ``model.solver.rest_speed``, continuously for
     ``model.solver.hold_time`` (the paper's success is "attached over 2 s"; at rest, attached,
     the simulated forces balance, so nothing is left to change). A run that reaches
     ``model.solver.end_time`` perched and still attached but moving counts as held too.
@@ -46,8 +46,9 @@ def classify(rec) -> tuple[str, str]:
         return "a_failure", "collision"
     if rec.held:
         return "success", "held"
-    if rec.t_perch is not None and rec.attached_end and rec.sealed_cups_end:
-        # perched and still attached when the dynamic phase ended (slow residual motion)
+    if rec.t_perch is not None and rec.final_adhesion > 0.0:
+        # perched and still attached (a sealed cup below ambient) when the dynamic phase ended
+        # (slow residual motion)
         return "success", "held"
     if rec.t_contact is None or rec.never_contacted:
         return "v_failure", "no_activation"

@@ -170,39 +170,49 @@ def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, 
     return _press_samples(mbs, ss, model, hs, depths_mm, speed)[0][0]
 
 
+def _reduced_lips(cup, model, surface, consts=None):
+    """The reduced cup (:func:`cupmech.model.cup.evaluate_cup`) with only its lips responding
+    (trigger and holder rim kept out of the way) for the quasi-static lip experiments: returns
+    ``(constants, state, at)``; ``at(Cy, nx, ny, vy, dt)`` evaluates the cup with its mouth
+    centre at height ``Cy`` [m] above the surface y = 0, its axis ``(nx, ny)``, moving at ``vy``
+    [m/s] along y, over the step ``dt`` [s]."""
+    from dataclasses import replace
+
+    from cupmech.model.cup import CupState, cup_constants, evaluate_cup
+
+    c0 = consts or cup_constants(cup, model)
+    st = CupState(c0.rest_volume())
+    c = replace(c0, recess=1.0, t_lip=-1.0, stop_depth=1.0, c_lip=0.0)
+    mu, rough = surface.contact.mu, surface.contact.roughness_gap
+    kt, ct = model.contact.stiffness, model.contact.damping
+
+    def at(Cy, nx, ny, vy, dt):
+        evaluate_cup(c, st, 0.0, Cy, nx, ny, 0.0, Cy + 0.02, 0.0, vy, 0.0, mu, kt, ct, 0.0, rough, dt)
+
+    return c, st, at
+
+
 def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *,
                          speed: float = 0.02, step: float = 2e-4, model=None, cup=None, surface=None,
                          consts=None):
     """The reduced cup (:func:`cupmech.model.cup.evaluate_cup`, lips only: trigger and rim are
     left out) under the same loading as :func:`full_lip_response`; same return value."""
-    from cupmech.model.cup import CupState, cup_constants, evaluate_cup
-
     cup, model, surface = _designs(model, cup, surface)
-    c = consts or cup_constants(cup, model)
+    c, st, at = _reduced_lips(cup, model, surface, consts)
     # surface frame: the cup looks along (-sin tilt, -cos tilt) (the full model's plane tilted
     # by +tilt); mouth centre at height Cy
     nx, ny = _plane_normal(math.radians(tilt_deg))
     ny = -ny
     uy = nx
     first = c.R_tip * abs(uy) + c.tip_offset      # Cy at which the lower face touches
-    st = CupState(c.rest_volume())
     st.dp = dp
-    mu = surface.contact.mu
-    rough = surface.contact.roughness_gap
-    # keep the trigger and the holder rim out of the way: only the lips respond
-    from dataclasses import replace
-
-    c = replace(c, recess=1.0, t_lip=-1.0, stop_depth=1.0, c_lip=0.0)
     out = {"depth_mm": list(depths_mm), "N+": [], "N-": [], "gap+": [], "gap-": []}
     d = -1e-4
-    kt = model.contact.stiffness
-    ct = model.contact.damping
     for dm in depths_mm:
         target = 1e-3 * dm
         while d < target - 1e-12:
             d = min(d + speed * step, target)
-            Cy = first - d
-            evaluate_cup(c, st, 0.0, Cy, nx, ny, 0.0, Cy + 0.02, 0.0, -speed, 0.0, mu, kt, ct, 0.0, rough, step)
+            at(first - d, nx, ny, -speed, step)
         out["N+"].append(st.fn_edge[0])
         out["N-"].append(st.fn_edge[1])
         out["gap+"].append(max(st.gap_edge[0], 0.0) if not st.edge_in[0] else 0.0)
@@ -288,6 +298,37 @@ def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03
     return list(dps), out
 
 
+def _sealed_lips(depth_mm: float, dp: float, *, speed: float, ramp: float, lip_elements: int, pull: bool = False):
+    """The ANCF lips of a fixed, aligned cup sealed as in a perch: a flat surface presses them
+    at ``speed`` to ``depth_mm`` without vacuum (the edges seal and stick where they land) and
+    stops; from ``t_hold`` (5 ms later) the vacuum on the lips ramps to ``dp`` [Pa] over
+    ``ramp`` s; with ``pull`` the surface recedes at ``speed`` from ``t_pull`` (5 ms after the
+    ramp) on. Returns ``(mbs, handles, settings, model, t_hold, t_pull)`` (nothing solved yet;
+    ``t_pull`` is ``inf`` without ``pull``)."""
+    import numpy as np
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, lip_section
+
+    cup, model, surface = _designs()
+    lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * lip_section(cup).thickness - 1e-4
+    t_press = (1e-3 * depth_mm + 1e-4) / speed
+    t_hold = t_press + 0.005
+    t_pull = t_hold + ramp + 0.005 if pull else math.inf
+
+    def motion(t):
+        if t < t_press:
+            return np.array([0.0, lam + speed * t]), np.array([0.0, speed])
+        if t < t_pull:
+            return np.array([0.0, lam + speed * t_press]), np.array([0.0, 0.0])
+        return np.array([0.0, lam + speed * (t_press - (t - t_pull))]), np.array([0.0, -speed])
+
+    sc, mbs = _exu.new_system()
+    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
+    ss = _press_settings(mbs, hs, model, lambda t: dp * min(max(t - t_hold, 0.0) / ramp, 1.0))
+    return mbs, hs, ss, model, t_hold, t_pull
+
+
 def sealed_volume_ratio(depth_mm: float, dps=REACH_DP, *, lip_elements: int = 4, speed: float = 0.02,
                         ramp: float = 0.03) -> list:
     """Chamber volume of a sealed cup under its vacuum over the volume without, ANCF lips.
@@ -300,24 +341,8 @@ def sealed_volume_ratio(depth_mm: float, dps=REACH_DP, *, lip_elements: int = 4,
     order of a perch -- seal, then vacuum -- so the tips are held by friction; a lip put under
     vacuum before it touches curls inwards first and gives a smaller ratio (0.56 against 0.62
     at 1 mm and 40 kPa)."""
-    import numpy as np
-
-    from cupmech.model import _exu
-    from cupmech.model.lip import Plane, lip_section
-
-    cup, model, surface = _designs()
-    sec = lip_section(cup)
-    lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * sec.thickness - 1e-4
-    t_press = (1e-3 * depth_mm + 1e-4) / speed
-
-    def motion(t):
-        return np.array([0.0, lam + speed * min(t, t_press)]), np.array([0.0, speed if t < t_press else 0.0])
-
-    sc, mbs = _exu.new_system()
-    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
     dp_max = max(dps)
-    t_hold = t_press + 0.005
-    ss = _press_settings(mbs, hs, model, lambda t: dp_max * min(max(t - t_hold, 0.0) / ramp, 1.0))
+    mbs, hs, ss, model, t_hold, _ = _sealed_lips(depth_mm, dp_max, speed=speed, ramp=ramp, lip_elements=lip_elements)
     t0, vols = 0.0, []
     for dp in dps:
         t0 = _solve_span(mbs, ss, model, t0, t_hold + ramp * dp / dp_max)
@@ -343,34 +368,10 @@ def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "f
     ``model.reduced_lip.chamber_volume`` defines it; trigger and rim kept out of the way).
     A pulled sealed cup makes its own vacuum from this growth (the passive suction that keeps a
     cup whose trigger is shut on the surface)."""
-    import numpy as np
-
-    cup, model, surface = _designs()
     out = [math.nan] * len(lifts_mm)
     if fidelity == "full":
-        from cupmech.model import _exu
-        from cupmech.model.lip import Plane, lip_section
-
-        lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * lip_section(cup).thickness - 1e-4
-        y_press = lam + 1e-4 + 1e-3 * depth_mm
-        t_press = (y_press - lam) / speed
-        t_pull = t_press + 0.005 + ramp + 0.005
-
-        def pos(t):
-            if t < t_press:
-                return lam + speed * t, speed
-            if t < t_pull:
-                return y_press, 0.0
-            return y_press - speed * (t - t_pull), -speed
-
-        def motion(t):
-            y, v = pos(t)
-            return np.array([0.0, y]), np.array([0.0, v])
-
-        sc, mbs = _exu.new_system()
-        hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
-        t_vac = t_press + 0.005
-        ss = _press_settings(mbs, hs, model, lambda t: dp * min(max(t - t_vac, 0.0) / ramp, 1.0))
+        mbs, hs, ss, model, _, t_pull = _sealed_lips(depth_mm, dp, speed=speed, ramp=ramp,
+                                                      lip_elements=lip_elements, pull=True)
         t = _solve_span(mbs, ss, model, 0.0, t_pull)
         for i, lift in enumerate(lifts_mm):
             t = _solve_span(mbs, ss, model, t, t_pull + (1e-3 * (depth_mm + lift)) / speed)
@@ -380,32 +381,21 @@ def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "f
         return out
     if fidelity != "reduced":
         raise ValueError(f"sealed_pull_volumes: fidelity must be 'full' or 'reduced', got {fidelity!r}")
-    from dataclasses import replace
-
-    from cupmech.model.cup import CupState, cup_constants, evaluate_cup
-
-    c = replace(cup_constants(cup, model), recess=1.0, t_lip=-1.0, stop_depth=1.0, c_lip=0.0)
+    cup, model, surface = _designs()
+    c, st, at = _reduced_lips(cup, model, surface)
     first = c.tip_offset
-    st = CupState(c.rest_volume())
-    mu, rough = surface.contact.mu, surface.contact.roughness_gap
-    kt, ct = model.contact.stiffness, model.contact.damping
-
-    def at(d, vy):
-        evaluate_cup(c, st, 0.0, first - d, 0.0, -1.0, 0.0, first - d + 0.02, 0.0, vy, 0.0, mu, kt, ct, 0.0,
-                     rough, step)
-
     d = -1e-4
     while d < 1e-3 * depth_mm:
         d += speed * step
-        at(d, -speed)
+        at(first - d, 0.0, -1.0, -speed, step)
     n_ramp = max(1, int(round(ramp / step)))
     for k in range(1, n_ramp + 1):
         st.dp = dp * k / n_ramp
-        at(d, 0.0)
+        at(first - d, 0.0, -1.0, 0.0, step)
     for i, lift in enumerate(lifts_mm):
         while -d < 1e-3 * lift - 1e-12:
             d -= speed * step
-            at(d, speed)
+            at(first - d, 0.0, -1.0, speed, step)
         if not (st.edge_in[0] and st.edge_in[1]):
             break
         out[i] = st.volume

@@ -145,7 +145,9 @@ def test_held_means_at_rest_on_the_cups():
     ``end_time``."""
     import numpy as np
 
-    m = cupmech_model()
+    from cupmech.design import load_model_params
+
+    m = load_model_params()
     r = simulate_impact("md_gripper.toml", phi_s=D(70), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, record=True)
     assert (r.outcome, r.mode) == ("success", "held")
     assert r.sim_time_s < m.solver.end_time - 1e-9
@@ -156,12 +158,6 @@ def test_held_means_at_rest_on_the_cups():
     # a sealed cup holds the airframe by its vacuum at the end
     gauges = [c for c in df.columns if c.endswith(":gauge")]
     assert tail[gauges].min(axis=1).max() < -10e3
-
-
-def cupmech_model():
-    from cupmech.design import load_model_params
-
-    return load_model_params()
 
 
 def test_airframe_touching_the_surface_is_a_collision_only_before_the_perch():

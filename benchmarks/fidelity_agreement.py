@@ -19,6 +19,14 @@ Runs
     design file's element count to show that the validated element count does not change the
     full model's outcomes.
 
+Reduced-only re-check (``--reduced-against JSON``)
+    Re-runs only the reduced model on every point of an earlier run (main set and independent
+    sets) and compares it with that run's stored full outcomes: about 20 s for 512 impacts
+    instead of ~25 min. Valid only while the full model is unchanged since that run (its
+    ``meta.model_version`` is printed next to the current one; a changed *reduced* model bumps
+    the version too, so the check cannot be automatic). Prints the agreement per set, the points
+    whose reduced outcome changed and the remaining disagreements; ``--out`` gets a JSON of them.
+
 Output (``--out`` stem, ``.json`` and ``.md``)
     Outcome agreement (outcome, and outcome + mode) with a Wilson 95 % interval, confusion
     matrices (rows reduced, columns full) overall and per gripper, the disagreeing cases and
@@ -35,7 +43,6 @@ import argparse
 import json
 import math
 import platform
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -456,6 +463,57 @@ def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | 
     path.write_text("\n".join(lines) + "\n")
 
 
+def reduced_recheck(src: Path, workers: int | None = None, progress: bool = False) -> dict:
+    """Reduced model (current code) against the stored full outcomes of an earlier run's JSON
+    ``src`` (main rows and independent sets); see the module docstring."""
+    d = json.loads(Path(src).read_text())
+    meta = d["meta"]
+    sets = {meta["seed"]: d["rows"]}
+    for st in d["summary"].get("holdout", {}).get("sets", []):
+        sets[st["seed"]] = st["rows"]
+    tasks = []
+    for sd, rows in sets.items():
+        for r in rows:
+            tasks.append({"point_id": f"{r['gripper']}/{r['index']:03d}/reduced-seed{sd}", "simulator": SIMULATOR,
+                          "gripper": f"{r['gripper']}.toml", "phi_s": math.radians(meta["phi_s_deg"]),
+                          "surface_speed": 0.0, "dv_ys": r["dv_ys"], "dv_zs": r["dv_zs"],
+                          "phi_e": math.radians(r["phi_e_deg"]), "fidelity": "reduced", "overrides": None,
+                          "seed": 0})
+    res = run_tasks(tasks, workers, progress)
+    out = {"source": str(src), "source_model_version": meta.get("model_version"), "sets": []}
+    for sd, rows in sets.items():
+        new = []
+        for r in rows:
+            x = res[f"{r['gripper']}/{r['index']:03d}/reduced-seed{sd}"]
+            out.setdefault("model_version", x.get("model_version"))
+            new.append(dict(r, reduced_outcome=x["outcome"], reduced_mode=x["mode"],
+                            stored_reduced_outcome=r["reduced_outcome"]))
+        out["sets"].append({"seed": sd, "main": sd == meta["seed"], "agreement": agreement(new),
+                            "changed": [r for r in new if r["reduced_outcome"] != r["stored_reduced_outcome"]],
+                            "disagreements": [r for r in new if r["reduced_outcome"] != r["full_outcome"]]})
+    ind = [st for st in out["sets"] if not st["main"]]
+    out["independent"] = ({"n": sum(st["agreement"]["n"] for st in ind),
+                           "outcome_agree": sum(st["agreement"]["outcome_agree"] for st in ind)} if ind else None)
+    return out
+
+
+def _print_recheck(rc: dict) -> None:
+    print(f"stored full rows: {rc['source']} ({rc['source_model_version']}); reduced now: {rc['model_version']}")
+    for st in rc["sets"]:
+        a = st["agreement"]
+        print(f"seed {st['seed']}{' (main)' if st['main'] else ''}: {_pct(a)}, {len(st['changed'])} reduced outcomes "
+              "changed")
+    if rc["independent"]:
+        i = rc["independent"]
+        lo, hi = wilson(i["outcome_agree"], i["n"])
+        print(f"independent sets: {i['outcome_agree']}/{i['n']} = {100 * i['outcome_agree'] / i['n']:.1f} % "
+              f"(Wilson 95 % {100 * lo:.1f}-{100 * hi:.1f} %)")
+    for st in rc["sets"]:
+        for r in st["changed"]:
+            print(f"  changed seed {st['seed']} {r['gripper']} #{r['index']}: {r['stored_reduced_outcome']} -> "
+                  f"{r['reduced_outcome']}/{r['reduced_mode']} (full {r['full_outcome']})")
+
+
 def _load():
     try:
         import os
@@ -487,8 +545,22 @@ def main(argv=None) -> int:
     ap.add_argument("--no-characteristic", action="store_true", help="skip the static lip force-compression comparison")
     ap.add_argument("--render", metavar="JSON", default=None,
                     help="only re-write the markdown report of an earlier run's JSON (next to it)")
+    ap.add_argument("--reduced-against", metavar="JSON", default=None,
+                    help="only re-run the reduced model against the stored full outcomes of an earlier run's JSON")
     a = ap.parse_args(argv)
     import os
+
+    if a.reduced_against:
+        src = Path(a.reduced_against)
+        if not src.is_file():
+            print(f"--reduced-against: no such file {src}", file=sys.stderr)
+            return 2
+        rc = reduced_recheck(src, a.workers)
+        _print_recheck(rc)
+        if a.out != ap.get_default("out"):
+            Path(a.out).with_suffix(".json").write_text(json.dumps(rc, indent=1, default=str))
+            print(f"wrote {Path(a.out).with_suffix('.json')}")
+        return 0
 
     if a.render:
         src = Path(a.render)

@@ -10,6 +10,7 @@ Kinds of test (kept apart by name):
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -124,6 +125,31 @@ def test_set_tasks_carry_the_full_models_element_count():
 
 # ----------------------------------------------------------------------------- full model
 pytest.importorskip("exudyn")
+
+
+def test_reduced_recheck_compares_the_reduced_model_with_stored_full_outcomes(tmp_path):
+    """``--reduced-against``: the reduced model is re-run on an earlier run's points (main set
+    and independent sets) and compared with the *stored* full outcomes, which are not re-run.
+    Two points of the paper's nominal condition (the MD-Gripper succeeds) and a very slow
+    approach (no activation): one stored full outcome agrees with the reduced model, one is
+    made to disagree, and one stored reduced outcome is stale."""
+    def row(i, dvz, full, stored_red):
+        return {"gripper": "md_gripper", "index": i, "dv_zs": dvz, "dv_ys": 0.3, "phi_e_deg": 0.0,
+                "full_outcome": full, "full_mode": None, "reduced_outcome": stored_red, "reduced_mode": None}
+    src = tmp_path / "fid.json"
+    src.write_text(json.dumps({
+        "meta": {"seed": 3, "phi_s_deg": 70.0, "model_version": "stored"},
+        "rows": [row(0, -0.5, "success", "success"), row(1, -0.5, "v_failure", "success")],
+        "summary": {"holdout": {"sets": [{"seed": 5, "rows": [row(0, -0.01, "v_failure", "success")]}]}}}))
+    rc = fa.reduced_recheck(src, workers=1)
+    main, ind = rc["sets"]
+    assert main["main"] and not ind["main"]
+    assert main["agreement"]["n"] == 2 and main["agreement"]["outcome_agree"] == 1
+    assert [r["index"] for r in main["disagreements"]] == [1] and main["changed"] == []
+    assert ind["agreement"]["outcome_agree"] == 1
+    assert [r["reduced_outcome"] for r in ind["changed"]] == ["v_failure"]
+    assert rc["independent"] == {"n": 1, "outcome_agree": 1}
+    assert rc["source_model_version"] == "stored" and rc["model_version"].startswith("impact-")
 
 
 def _full_model(gripper="conv_cups.toml", **kw):

@@ -27,6 +27,12 @@ Reduced-only re-check (``--reduced-against JSON``)
     the version too, so the check cannot be automatic). Prints the agreement per set, the points
     whose reduced outcome changed and the remaining disagreements; ``--out`` gets a JSON of them.
 
+Refinement of the disagreements (``--refine-disagreements JSON``)
+    Re-runs the full model at every disagreeing point of an earlier run (main set and
+    independent sets) with the design file's ANCF element count and with half its step. A
+    disagreement where the refined full model keeps its outcome is a reduced-model error; one
+    where it flips is reference noise (the full model's outcome is not converged there).
+
 Output (``--out`` stem, ``.json`` and ``.md``)
     Outcome agreement (outcome, and outcome + mode) with a Wilson 95 % interval, confusion
     matrices (rows reduced, columns full) overall and per gripper, the disagreeing cases and
@@ -497,6 +503,44 @@ def reduced_recheck(src: Path, workers: int | None = None, progress: bool = Fals
     return out
 
 
+def refine_disagreements(src: Path, workers: int | None = None, progress: bool = False) -> list:
+    """Full model refined (design-file elements; half step) at each disagreement of ``src``."""
+    from cupmech.design import load_model_params
+
+    d = json.loads(Path(src).read_text())
+    meta = d["meta"]
+    sets = {meta["seed"]: d["rows"]}
+    for st in d["summary"].get("holdout", {}).get("sets", []):
+        sets[st["seed"]] = st["rows"]
+    h_half = 0.5 * load_model_params().solver.step_size
+    lip_el = meta.get("lip_elements") or 0
+    variants = {"design_elements": {"model:lip.elements": 0},
+                "half_step": {"model:solver.step_size": h_half, "model:lip.elements": lip_el}}
+    tasks, dis = [], []
+    for sd, rows in sets.items():
+        for r in rows:
+            if r["reduced_outcome"] == r["full_outcome"]:
+                continue
+            dis.append((sd, r))
+            for tag, ov in variants.items():
+                ov = {k: v for k, v in ov.items() if v}
+                tasks.append({"point_id": f"{r['gripper']}/{r['index']:03d}/{tag}-seed{sd}", "simulator": SIMULATOR,
+                              "gripper": f"{r['gripper']}.toml", "phi_s": math.radians(meta["phi_s_deg"]),
+                              "surface_speed": 0.0, "dv_ys": r["dv_ys"], "dv_zs": r["dv_zs"],
+                              "phi_e": math.radians(r["phi_e_deg"]), "fidelity": "full", "overrides": ov or None,
+                              "seed": 0})
+    res = run_tasks(tasks, workers, progress) if tasks else {}
+    out = []
+    for sd, r in dis:
+        row = {"seed": sd, "gripper": r["gripper"], "index": r["index"], "dv_zs": r["dv_zs"], "dv_ys": r["dv_ys"],
+               "phi_e_deg": r["phi_e_deg"], "reduced_outcome": r["reduced_outcome"], "full_outcome": r["full_outcome"]}
+        for tag in variants:
+            row[f"{tag}_outcome"] = res[f"{r['gripper']}/{r['index']:03d}/{tag}-seed{sd}"]["outcome"]
+        row["reference_robust"] = all(row[f"{t}_outcome"] == r["full_outcome"] for t in variants)
+        out.append(row)
+    return out
+
+
 def _print_recheck(rc: dict) -> None:
     print(f"stored full rows: {rc['source']} ({rc['source_model_version']}); reduced now: {rc['model_version']}")
     for st in rc["sets"]:
@@ -547,8 +591,27 @@ def main(argv=None) -> int:
                     help="only re-write the markdown report of an earlier run's JSON (next to it)")
     ap.add_argument("--reduced-against", metavar="JSON", default=None,
                     help="only re-run the reduced model against the stored full outcomes of an earlier run's JSON")
+    ap.add_argument("--refine-disagreements", metavar="JSON", default=None,
+                    help="only re-run the full model, refined, at the disagreements of an earlier run's JSON")
     a = ap.parse_args(argv)
     import os
+
+    if a.refine_disagreements:
+        src = Path(a.refine_disagreements)
+        if not src.is_file():
+            print(f"--refine-disagreements: no such file {src}", file=sys.stderr)
+            return 2
+        rows = refine_disagreements(src, a.workers, progress=True)
+        for r in rows:
+            print(f"seed {r['seed']} {r['gripper']} #{r['index']}: reduced {r['reduced_outcome']}, full "
+                  f"{r['full_outcome']}; design elements {r['design_elements_outcome']}, half step "
+                  f"{r['half_step_outcome']} -> {'reduced-model error' if r['reference_robust'] else 'reference noise'}")
+        n_rob = sum(r["reference_robust"] for r in rows)
+        print(f"{n_rob}/{len(rows)} disagreements have a refinement-robust full outcome")
+        if a.out != ap.get_default("out"):
+            Path(a.out).with_suffix(".json").write_text(json.dumps({"source": str(src), "rows": rows}, indent=1))
+            print(f"wrote {Path(a.out).with_suffix('.json')}")
+        return 0
 
     if a.reduced_against:
         src = Path(a.reduced_against)

@@ -152,6 +152,24 @@ def test_reduced_recheck_compares_the_reduced_model_with_stored_full_outcomes(tm
     assert rc["source_model_version"] == "stored" and rc["model_version"].startswith("impact-")
 
 
+def test_refine_disagreements_reruns_only_the_disagreeing_points_refined(tmp_path):
+    """``--refine-disagreements``: only a disagreeing point is re-run, with the full model at the
+    design file's element count and at half its step; a stored full outcome the refined runs
+    keep is a reduced-model error, one they change is reference noise (here the stored full
+    outcome is made wrong on purpose, so the refined runs must contradict it)."""
+    def row(i, full, red):
+        return {"gripper": "conv_cups", "index": i, "dv_zs": -0.5, "dv_ys": 0.3, "phi_e_deg": 0.0,
+                "full_outcome": full, "reduced_outcome": red}
+    src = tmp_path / "fid.json"
+    src.write_text(json.dumps({"meta": {"seed": 3, "phi_s_deg": 70.0, "lip_elements": 4},
+                               "rows": [row(0, "success", "success"), row(1, "a_failure", "success")],
+                               "summary": {}}))
+    (r,) = fa.refine_disagreements(src, workers=1)
+    assert r["index"] == 1
+    assert r["design_elements_outcome"] == r["half_step_outcome"] == "success"
+    assert r["reference_robust"] is False
+
+
 def _full_model(gripper="conv_cups.toml", **kw):
     from cupmech.model.impact import ImpactSetup
     from cupmech.model.impact_full import FullImpactModel

@@ -308,6 +308,9 @@ class ModelReducedLip(_Section):
     table: str = "reduced_lip_table.toml"
     chamber_volume: Literal["vacuum_table", "cone", "lip_section"] = "lip_section"
     swing: Literal["ancf_mode", "none"] = "ancf_mode"
+    #: where the vacuum share of a lip edge's force acts, as a fraction of the pressure length
+    #: inside the edge (0.5: the middle of the uniformly loaded strip; geometry/model.toml)
+    pressure_centre: Q("1", ge=0, le=1) = 0.5
     force_by_angle: Literal["ancf", "aligned"] = "aligned"
 
 

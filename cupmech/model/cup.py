@@ -188,6 +188,7 @@ class CupConstants:
     sw_c: tuple = ()
     tab_ba: tuple = ()
     tab_nb: tuple = ()
+    p_centre: float = 0.0
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -263,6 +264,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         tab_dp=tab[3] if tab else (), tab_e=tab[4] if tab else (),
         tab_vr=tab[5] if (tab and rl.chamber_volume == "vacuum_table") else (),
         vol_section=rl.chamber_volume == "lip_section",
+        p_centre=rl.pressure_centre,
     )
     if rl.law == "ancf_table" and rl.force_by_angle == "ancf":
         ba, nb = lip_force_by_angle(rl.table)
@@ -433,7 +435,8 @@ _C_K_TRIG, _C_C_TRIG, _C_EQ_RH, _C_EQ_RS, _C_EQ_K, _C_EQ_R_, _C_EQ_r, _C_EQ_HC =
 _C_MOUTH, _C_HAS_TD, _C_HAS_TDP, _C_HAS_TDV, _C_VOL_SECTION = 31, 32, 33, 34, 35
 _C_SW_W, _C_SW_Z, _C_SW_UU, _C_SW_UN, _C_SW_NU, _C_SW_NN = 36, 37, 38, 39, 40, 41
 _C_NB, _C_B0, _C_DB = 42, 43, 44
-_N_C = 45
+_C_P_CENTRE = 45
+_N_C = 46
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -474,6 +477,7 @@ def pack_constants(c: CupConstants):
     v[_C_HAS_TDP] = 1.0 if c.tab_dp else 0.0
     v[_C_HAS_TDV] = 1.0 if c.tab_vr else 0.0
     v[_C_VOL_SECTION] = 1.0 if c.vol_section else 0.0
+    v[_C_P_CENTRE] = c.p_centre
     if c.sw_c:
         v[_C_SW_W], v[_C_SW_Z] = c.sw_omega, c.sw_zeta
         v[_C_SW_UU], v[_C_SW_UN], v[_C_SW_NU], v[_C_SW_NN] = c.sw_c
@@ -1014,16 +1018,25 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 den = 0.2 * rho
             t0x = Cx + sg * R_tip * ux
             vty = bvy + bom * (t0x - bx)
+            inset = 0.0
             if has_td:
                 # force magnitude from the ANCF lip's static characteristic at the rest face's
                 # penetration; a steepened (vacuum-pulled) edge short of the surface carries
                 # the pressure share in proportion to how far it reaches past it
                 pen_d = -t0y
                 if pen_d >= 0.0:
-                    n0 = _edge_force(cst, tab_d, ey, pen_d) + dp * w_p * _interp(tab_d[0], tab_d[2], pen_d)
+                    l_p = _interp(tab_d[0], tab_d[2], pen_d)
+                    n_p = dp * w_p * l_p
+                    n0 = _edge_force(cst, tab_d, ey, pen_d) + n_p
                 else:
                     ext = t0y - ty_free if b_free < 0.0 else 0.0
-                    n0 = dp * w_p * tab_d[2, 0] * (1.0 - t0y / ext) if ext > 0.0 else 0.0
+                    l_p = tab_d[2, 0]
+                    n_p = dp * w_p * l_p * (1.0 - t0y / ext) if ext > 0.0 else 0.0
+                    n0 = n_p
+                # the vacuum share acts on the lip's outer face along the pressure length l_p
+                # from the edge inwards: its resultant sits p_centre * l_p inside the edge
+                if n_p > 0.0 and n0 > 0.0:
+                    inset = cst[_C_P_CENTRE] * l_p * (n_p / n0)
                 n0 -= cst[_C_C_LIP] * vty
                 # (the ANCF table already holds the friction of a spreading lip: no coupling;
                 # the ANCF lip has no flattening stop: it bends past the holder face with the
@@ -1056,7 +1069,12 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             Fx += ft
             Fy += fn
             Fn += fn
-            M += (tx - bx) * fn + by * ft
+            # the normal force's line of action: the edge, or inside it by the vacuum share's
+            # inset (towards the cup axis along the surface)
+            xa = tx
+            if inset > 0.0:
+                xa = tx - inset if tx > Cx else tx + inset
+            M += (xa - bx) * fn + by * ft
         # holder rim at the root, on the flattened lip
         ir = S_RIM_A0 + 2 * k
         if ry < tl:

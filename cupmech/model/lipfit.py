@@ -402,6 +402,102 @@ def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "f
     return out
 
 
+#: tilts [deg] of the rocking experiment (:func:`sealed_rock_moments`)
+ROCK_TILTS_DEG = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0, 40.0)
+
+
+def sealed_rock_moments(dp: float, tilts_deg=ROCK_TILTS_DEG, *, fidelity: str = "full", depth_mm: float = 1.0,
+                        speed: float = 0.02, ramp: float = 0.03, omega: float = 1.0, lip_elements: int = 4,
+                        step: float = 2e-4, model=None) -> dict:
+    """A sealed, vacuum-held aligned cup rocked on the surface: the restoring moment of its lips.
+
+    The lips of a fixed cup are pressed by a flat surface at ``speed`` to ``depth_mm`` without
+    vacuum, the vacuum ``dp`` [Pa] ramps up over ``ramp`` s, and then the cup turns relative to
+    the surface at ``omega`` [rad/s] about the surface point on its axis (the holder stays at its
+    height; trigger and holder rim are kept out of the way). At each tilt of ``tilts_deg``:
+    the moment [N m] of the surface's contact forces on the lips about that point (its
+    magnitude; the sign convention differs between the fidelities), both edges' normal forces
+    [N] and whether both are still sealed; the run stops at the first tilt with an edge open.
+    ``fidelity``: ``"full"`` the ANCF lips (the surface turns), ``"reduced"`` the pseudo-rigid
+    lip of :func:`cupmech.model.cup.evaluate_cup` (the cup turns); ``model``: model parameters
+    (default the design file's). Returns ``{"tilt_deg", "moment_Nm", "N", "sealed"}`` (lists)."""
+    import numpy as np
+
+    out = {"tilt_deg": [], "moment_Nm": [], "N": [], "sealed": []}
+    if fidelity == "full":
+        from cupmech.model import _exu
+        from cupmech.model.lip import Plane, lip_section
+
+        cup, model, surface = _designs(model)
+        lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * lip_section(cup).thickness - 1e-4
+        t_press = (1e-3 * depth_mm + 1e-4) / speed
+        t_hold = t_press + 0.005
+        t_rock = t_hold + ramp + 0.005
+        y0 = lam + speed * t_press
+
+        def motion(t):
+            if t < t_press:
+                return np.array([0.0, lam + speed * t]), np.array([0.0, 1.0]), np.array([0.0, speed])
+            th = omega * max(t - t_rock, 0.0)
+            return np.array([0.0, y0]), np.array([-math.sin(th), math.cos(th)]), np.array([0.0, 0.0])
+
+        sc, mbs = _exu.new_system()
+        hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
+        ss = _press_settings(mbs, hs, model, lambda t: dp * min(max(t - t_hold, 0.0) / ramp, 1.0))
+        t = _solve_span(mbs, ss, model, 0.0, t_rock)
+        for tl in tilts_deg:
+            t = _solve_span(mbs, ss, model, t, t_rock + math.radians(tl) / omega)
+            m = 0.0
+            for h in hs:
+                f, _ = h._forces(mbs)
+                x, _ = h._points(mbs)
+                m += float(np.sum(x[:, 0] * f[:, 1] - (x[:, 1] - y0) * f[:, 0]))
+            sealed = max(float(h.seal_gap(mbs)) for h in hs) <= 1e-5
+            out["tilt_deg"].append(tl)
+            out["moment_Nm"].append(abs(m))
+            out["N"].append([float(h.normal_force(mbs)) for h in hs])
+            out["sealed"].append(sealed)
+            if not sealed:
+                break
+        return out
+    if fidelity != "reduced":
+        raise ValueError(f"sealed_rock_moments: fidelity must be 'full' or 'reduced', got {fidelity!r}")
+    from cupmech.model.cup import evaluate_cup
+
+    cup, model, surface = _designs(model)
+    c, st, at = _reduced_lips(cup, model, surface)
+    mu, rough = surface.contact.mu, surface.contact.roughness_gap
+    kt, ct = model.contact.stiffness, model.contact.damping
+    c0 = c.tip_offset
+    d = -1e-4
+    while d < 1e-3 * depth_mm:
+        d += speed * step
+        at(c0 - d, 0.0, -1.0, -speed, step)
+    n_ramp = max(1, int(round(ramp / step)))
+    for k in range(1, n_ramp + 1):
+        st.dp = dp * k / n_ramp
+        at(c0 - d, 0.0, -1.0, 0.0, step)
+    hc = c0 - d                    # mouth centre height over the pivot (the surface point on the axis)
+    th, m = 0.0, 0.0
+    for tl in tilts_deg:
+        while th < math.radians(tl) - 1e-12:
+            th = min(th + omega * step, math.radians(tl))
+            sn, cs = math.sin(th), math.cos(th)
+            cx, cy = -hc * sn, hc * cs
+            bx, by = cx - 0.02 * sn, cy + 0.02 * cs          # a body point on the axis, behind the mouth
+            fx, fy, mb, _ = evaluate_cup(c, st, cx, cy, sn, -cs, bx, by, -omega * by, omega * bx, omega,
+                                         mu, kt, ct, 0.0, rough, step)
+            m = mb + bx * fy - by * fx
+        sealed = bool(st.edge_in[0] and st.edge_in[1])
+        out["tilt_deg"].append(tl)
+        out["moment_Nm"].append(abs(m))
+        out["N"].append([float(x) for x in st.fn_edge])
+        out["sealed"].append(sealed)
+        if not sealed:
+            break
+    return out
+
+
 def vacuum_volume_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=REACH_DP):
     """The table of :func:`sealed_volume_ratio`: one row per ``dps`` (the first, 0 Pa, is 1),
     one column per depth; depth 0 takes the first pressed depth's value (a touching lip). The

@@ -31,7 +31,11 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
     ``dp w l(d)`` of the chamber vacuum ``dp`` that the edge carries to the surface
     (``data/reduced_lip_table.toml``, written by :mod:`cupmech.model.lipfit`). The table holds
     the friction of the spreading lip, so no friction coupling is added; the lip bends past the
-    holder face with the table's force until the holder rim meets it.
+    holder face with the table's force until the holder rim meets it. ``N0`` acts at the tip;
+    the vacuum share is the atmosphere pressing the lip's outer face onto the surface along
+    ``l(d)`` from the edge inwards, so it acts ``model.reduced_lip.pressure_centre * l(d)``
+    (0.5: the strip's middle) inside the edge, towards the axis (impact-0.10.0; at the tip, a
+    sealed, vacuum-held cup resisted rocking 1.3-2.3x more than the ANCF cup).
   - ``"prb"``: the closed-form PRB spring, by virtual work of the massless lip including the
     tip friction, ``N dT_n/dalpha + F_t dT_t/dalpha = U'(alpha) + M_p``: friction opposing the
     outward slide of a flattening tip stiffens the lip, friction opposing its return softens

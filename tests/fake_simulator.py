@@ -39,6 +39,10 @@ def fake_simulator(gripper, *, phi_s, surface_speed, dv_ys, dv_zs, phi_e, fideli
     # attitude window [rad]: wider for MD and growing with alpha_w; shifted by r_h
     lo, hi = (math.radians(-20.0) * alpha_w / math.radians(30), math.radians(31.0)) if md else \
         (math.radians(-6.0), math.radians(22.0))
+    if md and fidelity == "full":
+        # the fake "reference" disagrees with its surrogate on alpha_w: its lower edge moves the
+        # other way (calibration verification test)
+        lo = math.radians(-20.0) * (math.radians(60.0) - alpha_w) / math.radians(30)
     shift = (r_h - 0.0065) * 10.0
     lo, hi = lo + shift, hi + shift
     # velocity region [m/s]: bounce above |dv_zs| 1.0 + 0.1 sin(phi_s), no activation below 0.15

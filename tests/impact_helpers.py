@@ -7,13 +7,13 @@ import math
 from cupmech.simulate import simulate_impact
 
 
-def wheel_tilt_after_contact(*, phi_e_deg, dv_ys, dv_zs, times, mu=None, fidelity="reduced"):
+def wheel_tilt_after_contact(*, phi_e_deg, dv_ys, dv_zs, times, mu=None, fidelity="reduced", overrides=None):
     """MD-Gripper impact on a floor (phi_s = 0): ``(tilt0, tilts, result)``, the rear middle
     cup's tilt [rad] (airframe angle + rear slider angle) at the first contact and ``times`` [s]
     after it (nearest recorded step), and the :class:`~cupmech.simulate.ImpactResult`.
     ``mu`` overrides the surface friction coefficient; the full model runs with 4 ANCF
-    elements per lip side."""
-    ov = {}
+    elements per lip side; ``overrides``: more design overrides (e.g. the wheel's)."""
+    ov = dict(overrides or {})
     if mu is not None:
         ov["surface_glass:contact.mu"] = mu
     if fidelity == "full":

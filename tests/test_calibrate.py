@@ -72,6 +72,26 @@ def test_fit_recovers_the_closed_form_parameter(spec, tmp_path, monkeypatch):
     assert load_gripper().wheel.alpha_w == pytest.approx(math.radians(30))
 
 
+def test_verification_at_the_reference_fidelity_keeps_the_better_point(tmp_path):
+    """``verify_fidelity = "full"``: the fit's best point and the start point are evaluated again
+    at the reference fidelity. The fake's reference moves the lower edge the other way in
+    alpha_w (edge -20 deg (60 deg - alpha) / 30 deg), so the surrogate's optimum (29.25 deg,
+    reference edge -20.5 deg, cost 1.0) loses to the start (30 deg: -20 deg, cost 0.25)."""
+    p = tmp_path / "cal.toml"
+    p.write_text(SPEC.replace('max_evaluations = 30', 'max_evaluations = 30\nverify_fidelity = "full"'))
+    out = tmp_path / "calibration.toml"
+    res = calibrate(p, out=out, workers=1, progress=False)
+    v = res.verification
+    assert v["kept"] == "initial"
+    assert v["fitted"]["values"]["md_window_lower"] == pytest.approx(-20.5, abs=0.2)
+    assert v["initial"]["values"]["md_window_lower"] == pytest.approx(-20.0, abs=0.1)
+    assert res.parameters["md_gripper:wheel.alpha_w"]["fitted"] == pytest.approx(math.radians(30.0))
+    assert res.targets["md_window_lower"]["model"] == pytest.approx(-20.0, abs=0.1)   # surrogate, kept point
+    raw = tomllib.loads(out.read_text())
+    assert raw["verification"]["kept"] == "initial" and raw["verification"]["fidelity"] == "full"
+    assert raw["parameters"]["md_gripper:wheel.alpha_w"]["value"] == pytest.approx(math.radians(30.0))
+
+
 def test_shipped_calibration_spec_is_valid():
     s = load_calibration_spec(HERE.parent / "studies" / "calibration.toml")
     assert {t.name for t in s.targets} == {"md_window_lower", "md_window_upper"}

@@ -6,10 +6,10 @@ at the predicted end state ``q + h v`` (``model.solver.load_predictor = 1``), wh
 one-step lag of the stiff contacts (holder end stop, rim pads). Since impact-0.6.0 the chamber
 volume is the lip-section volume (``model.reduced_lip.chamber_volume = "lip_section"``), a
 continuous function of the cup's pose and lip deflections. Measured at the nominal impact
-(phi_e = 5 deg, steps 2e-4 / 1e-4 / 5e-5 / 2.5e-5 s, and 1.25e-5 s outside the test): peak
-force 76.04 / 76.11 / 76.30 / 76.33 (76.40) N, minimum pressure -60.19 / -59.98 / -59.96 /
--59.94 (-59.96) kPa, chamber pressure at t = 16 ms -9.91 / -10.10 / -10.14 / -10.19 (-10.20)
-kPa: the production step is within 0.5 %, 0.4 % and 3 % of the finest. Times counted from the first contact carry that event's O(h) detection error
+(phi_e = 5 deg, steps 2e-4 / 1e-4 / 5e-5 / 2.5e-5 s, and 1.25e-5 s outside the test;
+impact-0.10.0): peak force 76.08 / 76.15 / 76.34 / 76.37 (76.44) N, minimum pressure -60.37 /
+-60.22 / -60.24 / -60.18 (-60.19) kPa, chamber pressure at t = 16 ms -9.91 / -10.10 / -10.14 /
+-10.19 (-10.20) kPa: the production step is within 0.5 %, 0.3 % and 3 % of the finest. Times counted from the first contact carry that event's O(h) detection error
 (the contact itself is found at 2.0 ms at 2e-4 s and at 1.06 ms at 1.25e-5 s), so the pressure
 is compared at a fixed time of the simulation instead."""
 

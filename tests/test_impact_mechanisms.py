@@ -189,9 +189,15 @@ def test_closed_form_chute_end_stop_restitution():
     assert ratio == pytest.approx(math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), abs=0.04)
 
 
+#: the MD-Gripper's wheel as designed before calibration (geometry/md_gripper.toml: return springs
+#: 150 N/m, no chute friction): the wheel mechanisms below are shown on this free wheel, whatever
+#: data/calibration.toml fits (impact-0.10.0: 510 N/m, 0.25)
+FREE_WHEEL = {"md_gripper:wheel.spring_stiffness": 150.0, "md_gripper:wheel.chute_friction": 0.0}
+
+
 def _with_chute(mu_c):
     g = cupmech.load_gripper("md_gripper.toml")
-    return g.model_copy(update={"wheel": g.wheel.model_copy(update={"chute_friction": mu_c})})
+    return g.model_copy(update={"wheel": g.wheel.model_copy(update={"chute_friction": mu_c, "spring_stiffness": 150.0})})
 
 
 def test_mechanism_chute_friction_resists_rolling():
@@ -204,19 +210,19 @@ def test_mechanism_chute_friction_resists_rolling():
     g = _with_chute(2.0)
     mu_c, r_c = chute_parameters(g)
     assert mu_c * r_c > 3.0 * 0.3 * g.wheel.r_w
-    free = simulate_impact("md_gripper.toml", phi_s=0.0, dv_ys=1.0, dv_zs=-0.5, phi_e=0.0)
+    free = simulate_impact(_with_chute(0.0), phi_s=0.0, dv_ys=1.0, dv_zs=-0.5, phi_e=0.0)
     held = simulate_impact(g, phi_s=0.0, dv_ys=1.0, dv_zs=-0.5, phi_e=0.0)
     assert free.slider_angle_max_deg > 10.0
     assert held.slider_angle_max_deg < 0.3 * free.slider_angle_max_deg
     assert (held.outcome, held.mode) == ("success", "held")
-    # no chute friction unless the design provides it
-    assert chute_parameters(cupmech.load_gripper("md_gripper.toml"))[0] == 0.0
+    assert chute_parameters(_with_chute(0.0))[0] == 0.0
 
 
 def _tilt_change(phi_e_deg, mu, dt=0.010):
     """Change [deg] of the rear middle cup's tilt (airframe + slider angle) ``dt`` after the
     first contact on a floor, pressed at 0.5 m/s with no tangential velocity."""
-    t0, (t1,), r = wheel_tilt_after_contact(phi_e_deg=phi_e_deg, dv_ys=0.0, dv_zs=-0.5, times=[dt], mu=mu)
+    t0, (t1,), r = wheel_tilt_after_contact(phi_e_deg=phi_e_deg, dv_ys=0.0, dv_zs=-0.5, times=[dt], mu=mu,
+                                            overrides=FREE_WHEEL)
     return math.degrees(t1 - t0), r
 
 
@@ -264,12 +270,16 @@ def test_regression_wheel_between_two_cups_hands_over():
 
 def test_mechanism_swing_after_the_thrust_cut_peels_a_lone_rear_cup():
     """Perched on one cup only (rear/neg, phi_e = 20 deg at the paper's 70 deg condition) the
-    airframe hangs from it once the thrust is cut: gravity swings it about the cup, its outline
-    comes down onto the surface (a lean, not a collision: the perch came first) and the swing
-    pries the cup off. The post-perch phase is simulated, not judged at a fixed time: before
-    impact-0.9.0 this run ended at 0.25 s, mid-swing, as held."""
-    r = simulate_impact("md_gripper.toml", phi_s=D(70), dv_ys=0.3, dv_zs=-0.5, phi_e=D(20.0))
+    airframe hangs from it once the thrust is cut: gravity swings it about the cup and tilts
+    the cup on its lips until the high edge opens (a sealed cup at 60 kPa holds to ~30-33 deg of
+    rocking, tests/test_lip_rocking.py). The post-perch phase is simulated, not judged at a
+    fixed time: before impact-0.9.0 this run ended at 0.25 s, mid-swing, as held. On the free
+    wheel (150 N/m, no chute friction). The full ANCF model peels too, later: its outline comes
+    down onto the surface at 0.28 s (a lean, not a collision: the perch came first) and the cup
+    lets go at 0.42 s; the reduced cup, since impact-0.10.0 as compliant in rocking as the ANCF
+    one within 6-24 %, lets go at 0.23 s, before the lean (impact-0.9.0, with the stiffer
+    rocking of the edge forces at the tips, leaned first and peeled after)."""
+    r = simulate_impact("md_gripper.toml", phi_s=D(70), dv_ys=0.3, dv_zs=-0.5, phi_e=D(20.0), overrides=FREE_WHEEL)
     assert (r.outcome, r.mode) == ("v_failure", "peel"), r.to_dict()
     assert r.perch_time_s is not None and r.perch_time_s < 0.05
-    assert r.lean_time_s is not None and r.lean_time_s > r.perch_time_s + 0.1
-    assert r.sim_time_s > 0.3
+    assert r.sim_time_s > r.perch_time_s + 0.1

@@ -73,6 +73,9 @@ class CalibrationSpec(_Strict):
     scan_step_deg: float = Field(default=5.0, gt=0, le=30)
     scan_limit_deg: float = Field(default=60.0, gt=0, le=89)
     resolution_deg: float = Field(default=0.5, gt=0, le=10)
+    # the fit runs at ``fidelity``; with ``verify_fidelity`` its best point and the start point are
+    # evaluated again at that (reference) fidelity and the one with the lower cost there is kept
+    verify_fidelity: Literal["reduced", "full"] | None = None
     parameters: list[ParameterIn] = Field(default_factory=list)
     targets: list[TargetIn] = Field(min_length=1)
 
@@ -193,6 +196,7 @@ class CalibrationResult:
     evaluations: int
     history: list = field(default_factory=list)
     simulator: str | None = None
+    verification: dict | None = None
 
     def to_dict(self) -> dict:
         return {"spec": self.spec_path, "parameters": self.parameters, "targets": self.targets,
@@ -258,8 +262,12 @@ def calibrate(spec_path, out=None, scheduler=None, workers=None, progress=True) 
     # the fit starts from the uncalibrated designs: workers must not apply an earlier fit
     saved = os.environ.get("CUPMECH_CALIBRATION")
     os.environ["CUPMECH_CALIBRATION"] = "none"
+    verification = None
     try:
         best, init_vals = _fit(spec, lows, highs, init, papers, scales, history, scheduler, workers, progress)
+        if spec.verify_fidelity:
+            best, init_vals, verification = _verify(spec, best, history[0], init_vals, papers, scales,
+                                                    scheduler, workers, progress)
     finally:
         if saved is None:
             os.environ.pop("CUPMECH_CALIBRATION", None)
@@ -273,9 +281,37 @@ def calibrate(spec_path, out=None, scheduler=None, workers=None, progress=True) 
                         "model": best["values"][t.name],
                         "residual": best["values"][t.name] - papers[t.name], "scale": t.scale,
                         "source": f"data/{t.table}.csv {t.row} {t.column}"} for t in spec.targets}
-    result = CalibrationResult(str(spec_path), params, targets, len(history), history, spec.simulator)
+    result = CalibrationResult(str(spec_path), params, targets, len(history), history, spec.simulator, verification)
     write_calibration(result, Path(out) if out else data_dir() / "calibration.toml")
     return result
+
+
+def _cost(values, papers, scales):
+    return sum(((values[k] - papers[k]) / scales[k] if math.isfinite(values[k]) else 1e3) ** 2 for k in values)
+
+
+def _verify(spec, best, start, init_vals, papers, scales, scheduler, workers, progress):
+    """The fit's best point and its start point at ``spec.verify_fidelity``: keep the one with
+    the lower cost there (a surrogate's optimum can sit on outcomes the reference does not
+    reproduce). Returns ``(kept history entry, start values at the fit fidelity, record)``."""
+    import sys
+
+    from cupmech.study.execute import make_runner
+
+    ref = spec.model_copy(update={"fidelity": spec.verify_fidelity})
+    out = {}
+    with make_runner(scheduler, workers) as runner:
+        for name, h in (("fitted", best), ("initial", start)):
+            ov = {p.key: float(v) for p, v in zip(spec.parameters, h["x"])}
+            vals = _evaluate_targets(ref, ov, runner)
+            out[name] = {"x": list(h["x"]), "values": vals, "cost": _cost(vals, papers, scales),
+                         "fit_values": h["values"], "fit_cost": h["cost"]}
+            if progress:
+                sys.stderr.write(f"calibrate: verify {name} at {spec.verify_fidelity}: cost {out[name]['cost']:.4g}  "
+                                 + " ".join(f"{k}={v:.4g}" for k, v in vals.items()) + "\n")
+    kept = "fitted" if out["fitted"]["cost"] <= out["initial"]["cost"] else "initial"
+    record = {"fidelity": spec.verify_fidelity, "kept": kept, "fitted": out["fitted"], "initial": out["initial"]}
+    return (best if kept == "fitted" else start), init_vals, record
 
 
 def _fit(spec, lows, highs, init, papers, scales, history, scheduler, workers, progress):
@@ -364,5 +400,16 @@ def write_calibration(result: CalibrationResult, path: Path) -> None:
                      f'dv_ys = {t["dv_ys"]:g}, dv_zs = {t["dv_zs"]:g}, surface_speed = {t["surface_speed"]:g}, '
                      f'paper = {f(t["paper"])}, initial_model = {f(t["initial_model"])}, '
                      f'model = {f(t["model"])}, residual = {f(t["residual"])}, scale = {t["scale"]:g}, source = "{t["source"]}" }}')
+    v = result.verification
+    if v:
+        lines += ["", f"# Verification at fidelity {v['fidelity']}: the fit's best point and its start point evaluated again;",
+                  f"# the one with the lower cost there is kept ({v['kept']}).", "[verification]",
+                  f'fidelity = "{v["fidelity"]}"', f'kept = "{v["kept"]}"']
+        for name in ("fitted", "initial"):
+            e = v[name]
+            vals = ", ".join(f"{k} = {x:.6g}" if math.isfinite(x) else f"{k} = nan" for k, x in e["values"].items())
+            fit = ", ".join(f"{k} = {x:.6g}" if math.isfinite(x) else f"{k} = nan" for k, x in e["fit_values"].items())
+            lines.append(f"{name} = {{ x = [{', '.join(f'{x:.9g}' for x in e['x'])}], cost = {e['cost']:.6g}, "
+                         f"values = {{ {vals} }}, fit_cost = {e['fit_cost']:.6g}, fit_values = {{ {fit} }} }}")
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, "\n".join(lines) + "\n")

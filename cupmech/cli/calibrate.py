@@ -26,6 +26,10 @@ def _text(res) -> str:
     for key, p in res.parameters.items():
         lines.append(f"  {key:36s} {p['initial']:.5g} -> {p['fitted']:.5g}  [{p['lower']:.4g}, {p['upper']:.4g}]")
     lines.append(f"{res.evaluations} evaluations")
+    v = res.verification
+    if v:
+        lines.append(f"verified at fidelity {v['fidelity']}: kept the {v['kept']} point (cost there: fitted "
+                     f"{v['fitted']['cost']:.4g}, initial {v['initial']['cost']:.4g})")
     return "\n".join(lines)
 
 

@@ -200,7 +200,7 @@ class CalibrationResult:
 
     def to_dict(self) -> dict:
         return {"spec": self.spec_path, "parameters": self.parameters, "targets": self.targets,
-                "evaluations": self.evaluations}
+                "evaluations": self.evaluations, "verification": self.verification}
 
 
 def _evaluate_targets(spec: CalibrationSpec, overrides: dict, runner) -> dict:

@@ -469,22 +469,30 @@ def write_markdown(path: Path, meta: dict, summary: dict, element_check: dict | 
     path.write_text("\n".join(lines) + "\n")
 
 
-def reduced_recheck(src: Path, workers: int | None = None, progress: bool = False) -> dict:
-    """Reduced model (current code) against the stored full outcomes of an earlier run's JSON
-    ``src`` (main rows and independent sets); see the module docstring."""
+def _stored_sets(src: Path):
+    """``(meta, {seed: rows})`` of an earlier run's JSON: its main set and independent sets."""
     d = json.loads(Path(src).read_text())
     meta = d["meta"]
     sets = {meta["seed"]: d["rows"]}
     for st in d["summary"].get("holdout", {}).get("sets", []):
         sets[st["seed"]] = st["rows"]
-    tasks = []
-    for sd, rows in sets.items():
-        for r in rows:
-            tasks.append({"point_id": f"{r['gripper']}/{r['index']:03d}/reduced-seed{sd}", "simulator": SIMULATOR,
-                          "gripper": f"{r['gripper']}.toml", "phi_s": math.radians(meta["phi_s_deg"]),
-                          "surface_speed": 0.0, "dv_ys": r["dv_ys"], "dv_zs": r["dv_zs"],
-                          "phi_e": math.radians(r["phi_e_deg"]), "fidelity": "reduced", "overrides": None,
-                          "seed": 0})
+    return meta, sets
+
+
+def _row_task(meta: dict, seed: int, row: dict, fidelity: str, tag: str, overrides=None) -> dict:
+    """Study-runner task re-running the stored ``row`` of set ``seed`` at ``fidelity`` (point id
+    ``gripper/index/tag-seedS``)."""
+    return {"point_id": f"{row['gripper']}/{row['index']:03d}/{tag}-seed{seed}", "simulator": SIMULATOR,
+            "gripper": f"{row['gripper']}.toml", "phi_s": math.radians(meta["phi_s_deg"]), "surface_speed": 0.0,
+            "dv_ys": row["dv_ys"], "dv_zs": row["dv_zs"], "phi_e": math.radians(row["phi_e_deg"]),
+            "fidelity": fidelity, "overrides": overrides or None, "seed": 0}
+
+
+def reduced_recheck(src: Path, workers: int | None = None, progress: bool = False) -> dict:
+    """Reduced model (current code) against the stored full outcomes of an earlier run's JSON
+    ``src`` (main rows and independent sets); see the module docstring."""
+    meta, sets = _stored_sets(src)
+    tasks = [_row_task(meta, sd, r, "reduced", "reduced") for sd, rows in sets.items() for r in rows]
     res = run_tasks(tasks, workers, progress)
     out = {"source": str(src), "source_model_version": meta.get("model_version"), "sets": []}
     for sd, rows in sets.items():
@@ -507,11 +515,7 @@ def refine_disagreements(src: Path, workers: int | None = None, progress: bool =
     """Full model refined (design-file elements; half step) at each disagreement of ``src``."""
     from cupmech.design import load_model_params
 
-    d = json.loads(Path(src).read_text())
-    meta = d["meta"]
-    sets = {meta["seed"]: d["rows"]}
-    for st in d["summary"].get("holdout", {}).get("sets", []):
-        sets[st["seed"]] = st["rows"]
+    meta, sets = _stored_sets(src)
     h_half = 0.5 * load_model_params().solver.step_size
     lip_el = meta.get("lip_elements") or 0
     variants = {"design_elements": {"model:lip.elements": 0},
@@ -523,12 +527,7 @@ def refine_disagreements(src: Path, workers: int | None = None, progress: bool =
                 continue
             dis.append((sd, r))
             for tag, ov in variants.items():
-                ov = {k: v for k, v in ov.items() if v}
-                tasks.append({"point_id": f"{r['gripper']}/{r['index']:03d}/{tag}-seed{sd}", "simulator": SIMULATOR,
-                              "gripper": f"{r['gripper']}.toml", "phi_s": math.radians(meta["phi_s_deg"]),
-                              "surface_speed": 0.0, "dv_ys": r["dv_ys"], "dv_zs": r["dv_zs"],
-                              "phi_e": math.radians(r["phi_e_deg"]), "fidelity": "full", "overrides": ov or None,
-                              "seed": 0})
+                tasks.append(_row_task(meta, sd, r, "full", tag, {k: v for k, v in ov.items() if v}))
     res = run_tasks(tasks, workers, progress) if tasks else {}
     out = []
     for sd, r in dis:

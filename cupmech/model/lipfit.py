@@ -298,35 +298,59 @@ def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03
     return list(dps), out
 
 
-def _sealed_lips(depth_mm: float, dp: float, *, speed: float, ramp: float, lip_elements: int, pull: bool = False):
+def _sealed_lips(depth_mm: float, dp: float, *, speed: float, ramp: float, lip_elements: int, pull: bool = False,
+                 rock: float = 0.0, model=None):
     """The ANCF lips of a fixed, aligned cup sealed as in a perch: a flat surface presses them
     at ``speed`` to ``depth_mm`` without vacuum (the edges seal and stick where they land) and
     stops; from ``t_hold`` (5 ms later) the vacuum on the lips ramps to ``dp`` [Pa] over
-    ``ramp`` s; with ``pull`` the surface recedes at ``speed`` from ``t_pull`` (5 ms after the
-    ramp) on. Returns ``(mbs, handles, settings, model, t_hold, t_pull)`` (nothing solved yet;
-    ``t_pull`` is ``inf`` without ``pull``)."""
+    ``ramp`` s; from ``t_pull`` (5 ms after the ramp) on, with ``pull`` the surface recedes at
+    ``speed``, with ``rock`` [rad/s] it turns at that rate about its point on the cup axis.
+    Returns ``(mbs, handles, settings, model, t_hold, t_pull)`` (nothing solved yet; ``t_pull``
+    is ``inf`` without ``pull`` or ``rock``)."""
     import numpy as np
 
     from cupmech.model import _exu
     from cupmech.model.lip import Plane, lip_section
 
-    cup, model, surface = _designs()
+    cup, model, surface = _designs(model)
     lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * lip_section(cup).thickness - 1e-4
     t_press = (1e-3 * depth_mm + 1e-4) / speed
     t_hold = t_press + 0.005
-    t_pull = t_hold + ramp + 0.005 if pull else math.inf
+    t_pull = t_hold + ramp + 0.005 if (pull or rock) else math.inf
+    y0 = lam + speed * t_press
 
     def motion(t):
         if t < t_press:
             return np.array([0.0, lam + speed * t]), np.array([0.0, speed])
         if t < t_pull:
-            return np.array([0.0, lam + speed * t_press]), np.array([0.0, 0.0])
+            return np.array([0.0, y0]), np.array([0.0, 0.0])
+        if rock:
+            th = rock * (t - t_pull)
+            return np.array([0.0, y0]), np.array([-math.sin(th), math.cos(th)]), np.array([0.0, 0.0])
         return np.array([0.0, lam + speed * (t_press - (t - t_pull))]), np.array([0.0, -speed])
 
     sc, mbs = _exu.new_system()
     hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
     ss = _press_settings(mbs, hs, model, lambda t: dp * min(max(t - t_hold, 0.0) / ramp, 1.0))
     return mbs, hs, ss, model, t_hold, t_pull
+
+
+def _sealed_reduced_lips(depth_mm: float, dp: float, *, speed: float, ramp: float, step: float, model=None):
+    """The reduced counterpart of :func:`_sealed_lips` (lips only, :func:`_reduced_lips`): the
+    aligned cup pressed at ``speed`` to ``depth_mm``, then the vacuum ramped to ``dp`` over
+    ``ramp``, in steps of ``step`` s. Returns ``(constants, state, at, d, model, surface)`` with
+    ``d`` [m] the compression reached (the mouth centre stands at ``tip_offset - d``)."""
+    cup, model, surface = _designs(model)
+    c, st, at = _reduced_lips(cup, model, surface)
+    d = -1e-4
+    while d < 1e-3 * depth_mm:
+        d += speed * step
+        at(c.tip_offset - d, 0.0, -1.0, -speed, step)
+    n_ramp = max(1, int(round(ramp / step)))
+    for k in range(1, n_ramp + 1):
+        st.dp = dp * k / n_ramp
+        at(c.tip_offset - d, 0.0, -1.0, 0.0, step)
+    return c, st, at, d, model, surface
 
 
 def sealed_volume_ratio(depth_mm: float, dps=REACH_DP, *, lip_elements: int = 4, speed: float = 0.02,
@@ -381,17 +405,8 @@ def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "f
         return out
     if fidelity != "reduced":
         raise ValueError(f"sealed_pull_volumes: fidelity must be 'full' or 'reduced', got {fidelity!r}")
-    cup, model, surface = _designs()
-    c, st, at = _reduced_lips(cup, model, surface)
+    c, st, at, d, _, _ = _sealed_reduced_lips(depth_mm, dp, speed=speed, ramp=ramp, step=step)
     first = c.tip_offset
-    d = -1e-4
-    while d < 1e-3 * depth_mm:
-        d += speed * step
-        at(first - d, 0.0, -1.0, -speed, step)
-    n_ramp = max(1, int(round(ramp / step)))
-    for k in range(1, n_ramp + 1):
-        st.dp = dp * k / n_ramp
-        at(first - d, 0.0, -1.0, 0.0, step)
     for i, lift in enumerate(lifts_mm):
         while -d < 1e-3 * lift - 1e-12:
             d -= speed * step
@@ -425,26 +440,10 @@ def sealed_rock_moments(dp: float, tilts_deg=ROCK_TILTS_DEG, *, fidelity: str = 
 
     out = {"tilt_deg": [], "moment_Nm": [], "N": [], "sealed": []}
     if fidelity == "full":
-        from cupmech.model import _exu
-        from cupmech.model.lip import Plane, lip_section
-
-        cup, model, surface = _designs(model)
-        lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * lip_section(cup).thickness - 1e-4
-        t_press = (1e-3 * depth_mm + 1e-4) / speed
-        t_hold = t_press + 0.005
-        t_rock = t_hold + ramp + 0.005
-        y0 = lam + speed * t_press
-
-        def motion(t):
-            if t < t_press:
-                return np.array([0.0, lam + speed * t]), np.array([0.0, 1.0]), np.array([0.0, speed])
-            th = omega * max(t - t_rock, 0.0)
-            return np.array([0.0, y0]), np.array([-math.sin(th), math.cos(th)]), np.array([0.0, 0.0])
-
-        sc, mbs = _exu.new_system()
-        hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements)
-        ss = _press_settings(mbs, hs, model, lambda t: dp * min(max(t - t_hold, 0.0) / ramp, 1.0))
+        mbs, hs, ss, model, _, t_rock = _sealed_lips(depth_mm, dp, speed=speed, ramp=ramp,
+                                                      lip_elements=lip_elements, rock=omega, model=model)
         t = _solve_span(mbs, ss, model, 0.0, t_rock)
+        y0 = float(hs[0].plane.state(mbs, t_rock)[0][1])     # the pivot: the plane's point on the axis
         for tl in tilts_deg:
             t = _solve_span(mbs, ss, model, t, t_rock + math.radians(tl) / omega)
             m = 0.0
@@ -464,20 +463,10 @@ def sealed_rock_moments(dp: float, tilts_deg=ROCK_TILTS_DEG, *, fidelity: str = 
         raise ValueError(f"sealed_rock_moments: fidelity must be 'full' or 'reduced', got {fidelity!r}")
     from cupmech.model.cup import evaluate_cup
 
-    cup, model, surface = _designs(model)
-    c, st, at = _reduced_lips(cup, model, surface)
+    c, st, _, d, model, surface = _sealed_reduced_lips(depth_mm, dp, speed=speed, ramp=ramp, step=step, model=model)
     mu, rough = surface.contact.mu, surface.contact.roughness_gap
     kt, ct = model.contact.stiffness, model.contact.damping
-    c0 = c.tip_offset
-    d = -1e-4
-    while d < 1e-3 * depth_mm:
-        d += speed * step
-        at(c0 - d, 0.0, -1.0, -speed, step)
-    n_ramp = max(1, int(round(ramp / step)))
-    for k in range(1, n_ramp + 1):
-        st.dp = dp * k / n_ramp
-        at(c0 - d, 0.0, -1.0, 0.0, step)
-    hc = c0 - d                    # mouth centre height over the pivot (the surface point on the axis)
+    hc = c.tip_offset - d      # mouth centre height over the pivot (the surface point on the axis)
     th, m = 0.0, 0.0
     for tl in tilts_deg:
         while th < math.radians(tl) - 1e-12:

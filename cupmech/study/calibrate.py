@@ -329,8 +329,7 @@ def _fit(spec, lows, highs, init, papers, scales, history, scheduler, workers, p
         def objective(u):
             x = lows + np.clip(u, 0, 1) * (highs - lows)
             vals = _evaluate_targets(spec, overrides_of(x), runner)
-            r = {k: (vals[k] - papers[k]) / scales[k] for k in vals}
-            cost = sum((v if math.isfinite(v) else 1e3) ** 2 for v in r.values())
+            cost = _cost(vals, papers, scales)
             history.append({"x": x.tolist(), "values": vals, "cost": cost})
             if progress:
                 sys.stderr.write(f"calibrate: eval {len(history):3d} cost {cost:9.4g}  "

@@ -370,3 +370,31 @@ def test_agreement_neighbour_cup_seals_by_the_lip_swing():
     assert 5e-3 < t_full < 10e-3, t_full
     assert abs(t_red - t_full) <= 1e-3, (t_red, t_full)
     assert t_none > 12e-3, t_none
+
+
+def test_lip_replay_records_the_full_cup_and_replays_the_reduced_lips(tmp_path):
+    """``benchmarks/lip_replay.py``: one Conv-Cups impact at the paper's nominal condition (both
+    fidelities hold it) is recorded with the full model (every step, into the cache) and the
+    reduced lips are replayed along both cups' trajectories. Both seal in the replay as in the
+    full model, the lips' normal force stays within 3 N rms of the ANCF lips' (mean 10-30 N while
+    sealed), and a second call reuses the recording (nothing is re-run)."""
+    import lip_replay as lr
+
+    def row(i):
+        return {"gripper": "conv_cups", "index": i, "dv_zs": -0.5, "dv_ys": 0.3, "phi_e_deg": 0.0,
+                "full_outcome": "v_failure", "full_mode": None, "reduced_outcome": "success", "reduced_mode": None}
+    src = tmp_path / "fid.json"
+    src.write_text(json.dumps({"meta": {"seed": 3, "phi_s_deg": 70.0, "lip_elements": 4}, "rows": [row(0)],
+                               "summary": {}}))
+    cache, out = tmp_path / "cache", tmp_path / "replay"
+    assert lr.main(["--from", str(src), "--cache", str(cache), "--workers", "1", "--out", str(out)]) == 0
+    files = sorted(cache.glob("*.npz"))
+    assert [f.name for f in files] == ["3_conv_cups_000.npz"]
+    s = json.loads(out.with_suffix(".json").read_text())["summary"]
+    assert s["impacts"] == 1 and s["samples"] > 100
+    assert s["seal_mismatch_steps"] <= 0.02 * s["seal_steps"]
+    assert 10.0 < s["force_N"]["full_mean"] < 30.0 and s["force_N"]["err_rms"] < 3.0
+    t0 = files[0].stat().st_mtime_ns
+    assert lr.main(["--from", str(src), "--cache", str(cache), "--workers", "1",
+                    "--override", "model:reduced_lip.hysteresis=ancf_return"]) == 0
+    assert files[0].stat().st_mtime_ns == t0

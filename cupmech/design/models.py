@@ -312,6 +312,17 @@ class ModelReducedLip(_Section):
     #: inside the edge (0.5: the middle of the uniformly loaded strip; geometry/model.toml)
     pressure_centre: Q("1", ge=0, le=1) = 0.5
     force_by_angle: Literal["ancf", "aligned"] = "aligned"
+    #: friction hysteresis of a lip edge: "ancf_return" = the ANCF lip's return branch (a
+    #: released edge pushes less than a pressed one, lip table return_*), "none" = the loading
+    #: table both ways (geometry/model.toml)
+    hysteresis: Literal["ancf_return", "none"] = "none"
+    #: when a sealed lip edge short of the surface lets go and what it carries on the way:
+    #: "ancf_pull" = the ANCF lip edge pulled off (lip table sealed_*), "free_reach" = the free
+    #: lip's reach under the vacuum (geometry/model.toml)
+    sealed_edge: Literal["ancf_pull", "free_reach"] = "free_reach"
+    #: the vacuum share of a lip edge by the angle at which its lip meets the surface: "ancf" =
+    #: lip table pressure_length_by_angle_m, "aligned" = the aligned cup's pressure_length_m
+    pressure_by_angle: Literal["ancf", "aligned"] = "aligned"
 
 
 class ModelParams(_Design):

@@ -193,6 +193,15 @@ class CupConstants:
     tab_ba: tuple = ()
     tab_nb: tuple = ()
     p_centre: float = 0.0
+    tab_rn: tuple = ()
+    tab_rl: tuple = ()
+    ret_stick: float = 0.0
+    se_angle: tuple = ()
+    se_dp: tuple = ()
+    se_open: tuple = ()
+    se_shape: tuple = ()
+    tab_la: tuple = ()
+    tab_lr: tuple = ()
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -270,6 +279,18 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         vol_section=rl.chamber_volume == "lip_section",
         p_centre=rl.pressure_centre,
     )
+    if rl.law == "ancf_table" and rl.hysteresis == "ancf_return":
+        rn, rls, rs = lip_return_branch(rl.table)
+        if rn:
+            consts = replace(consts, tab_rn=rn, tab_rl=rls, ret_stick=rs)
+    if rl.law == "ancf_table" and rl.sealed_edge == "ancf_pull":
+        sa, sd, so, sf = lip_sealed_edge(rl.table)
+        if sa:
+            consts = replace(consts, se_angle=sa, se_dp=sd, se_open=so, se_shape=sf)
+    if rl.law == "ancf_table" and rl.pressure_by_angle == "ancf":
+        la, lr = lip_pressure_by_angle(rl.table)
+        if la:
+            consts = replace(consts, tab_la=la, tab_lr=lr)
     if rl.law == "ancf_table" and rl.force_by_angle == "ancf":
         ba, nb = lip_force_by_angle(rl.table)
         if ba:
@@ -372,7 +393,49 @@ def _lip_table_cached(path: str, mtime: float):
                 or any(x < 0.0 for row in nb for x in row) or any(row[0] != 0.0 for row in nb)):
             raise CupmechInputError(f"{path}: edge_angle_rad needs >= 2 increasing, evenly spaced angles and "
                                     "force_by_angle_N one row of len(depth_m) forces >= 0 (0 at depth 0) per angle")
-    return d, n, ell, dp, e, vr, sw, (ba, nb)
+    # optional: the return branch of a released edge (deficits against the loading table over
+    # depth_m, and the release over which the branch is reached)
+    try:
+        rn = tuple(float(x) for x in raw.get("return_force_deficit_N", ()))
+        rl = tuple(float(x) for x in raw.get("return_pressure_length_deficit_m", ()))
+        rs = float(raw.get("return_stick_m", 0.0))
+    except (TypeError, ValueError):
+        raise CupmechInputError(f"{path}: return_force_deficit_N, return_pressure_length_deficit_m and "
+                                "return_stick_m must be numeric") from None
+    if rn or rl:
+        if len(rn) != len(d) or len(rl) != len(d) or any(x < 0.0 for x in rn + rl) or not rs > 0.0:
+            raise CupmechInputError(f"{path}: return_force_deficit_N and return_pressure_length_deficit_m need "
+                                    "len(depth_m) values >= 0 and return_stick_m > 0")
+    # optional: the sealed edge pulled off (opening heights per angle over the vacuum levels,
+    # force shapes per angle and vacuum over x = 0 .. 1 of the opening height, len(depth_m) points)
+    try:
+        sa = tuple(float(x) for x in raw.get("sealed_edge_angle_rad", ()))
+        sd = tuple(float(x) for x in raw.get("sealed_edge_dp_Pa", ()))
+        so = tuple(tuple(float(x) for x in row) for row in raw.get("sealed_open_height_m", ()))
+        sf = tuple(tuple(float(x) for x in row) for row in raw.get("sealed_force_shape", ()))
+    except (TypeError, ValueError):
+        raise CupmechInputError(f"{path}: the sealed_* arrays must be numeric") from None
+    if sa or sd or so or sf:
+        if (len(sa) < 2 or len(sd) < 2 or len(sa) > len(d) or len(sd) > len(d)
+                or any(b <= a for a, b in zip(sa, sa[1:])) or any(b <= a for a, b in zip(sd, sd[1:]))
+                or len(so) != len(sa) or any(len(r) != len(sd) or any(x <= 0.0 for x in r) for r in so)
+                or len(sf) != len(sa) * len(sd) or any(len(r) != len(d) or any(not 0.0 <= x <= 1.0 for x in r) for r in sf)):
+            raise CupmechInputError(f"{path}: sealed_edge_angle_rad and sealed_edge_dp_Pa need 2 .. len(depth_m) increasing "
+                                    "values, sealed_open_height_m one row of heights > 0 per angle over the vacuum levels, "
+                                    "sealed_force_shape one row of len(depth_m) values in [0, 1] per angle and vacuum")
+    # optional: the pressure length by lip angle (uniform angles, one row per angle over depth_m)
+    try:
+        la = tuple(float(x) for x in raw.get("pressure_length_angle_rad", ()))
+        lr = tuple(tuple(float(x) for x in row) for row in raw.get("pressure_length_by_angle_m", ()))
+    except (TypeError, ValueError):
+        raise CupmechInputError(f"{path}: pressure_length_angle_rad and pressure_length_by_angle_m must be numeric") from None
+    if la or lr:
+        steps = [b - a for a, b in zip(la, la[1:])]
+        if (len(la) < 2 or len(lr) != len(la) or any(len(r) != len(d) or any(x < 0.0 for x in r) for r in lr)
+                or any(x <= 0.0 or abs(x - steps[0]) > 1e-4 * steps[0] for x in steps)):
+            raise CupmechInputError(f"{path}: pressure_length_angle_rad needs >= 2 increasing, evenly spaced angles and "
+                                    "pressure_length_by_angle_m one row of len(depth_m) lengths >= 0 per angle")
+    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf), (la, lr)
 
 
 def lip_force_by_angle(name: str = "reduced_lip_table.toml"):
@@ -380,6 +443,27 @@ def lip_force_by_angle(name: str = "reduced_lip_table.toml"):
     table (both empty when it has none): the ANCF lip edge's static force by the angle at which
     its lip meets the surface (:func:`cupmech.model.lipfit.full_edge_response`)."""
     return _lip_table_file(name)[7]
+
+
+def lip_return_branch(name: str = "reduced_lip_table.toml"):
+    """``(force deficit [N], pressure length deficit [m], stick release [m])`` of the reduced lip
+    table's return branch (the deficits over the table's depths; empty tuples and 0 when the
+    table has none): :func:`cupmech.model.lipfit.return_branch_from_full`."""
+    return _lip_table_file(name)[8]
+
+
+def lip_sealed_edge(name: str = "reduced_lip_table.toml"):
+    """``(angles [rad], vacuum levels [Pa], opening heights [m] (rows per angle), force shapes
+    [1] (rows per angle and vacuum))`` of the reduced lip table's sealed-edge law (all empty
+    when the table has none): :func:`cupmech.model.lipfit.sealed_edge_from_full`."""
+    return _lip_table_file(name)[9]
+
+
+def lip_pressure_by_angle(name: str = "reduced_lip_table.toml"):
+    """``(angles [rad], pressure lengths [m] (one tuple per angle, over the depths))`` of the
+    reduced lip table (both empty when it has none):
+    :func:`cupmech.model.lipfit.pressure_length_by_angle`."""
+    return _lip_table_file(name)[10]
 
 
 def lip_swing(name: str = "reduced_lip_table.toml"):
@@ -440,7 +524,10 @@ _C_MOUTH, _C_HAS_TD, _C_HAS_TDP, _C_HAS_TDV, _C_VOL_SECTION = 31, 32, 33, 34, 35
 _C_SW_W, _C_SW_Z, _C_SW_UU, _C_SW_UN, _C_SW_NU, _C_SW_NN = 36, 37, 38, 39, 40, 41
 _C_NB, _C_B0, _C_DB = 42, 43, 44
 _C_P_CENTRE = 45
-_N_C = 46
+_C_RET_ROW, _C_RET_STICK = 46, 47
+_C_SE_ROW, _C_SE_NA, _C_SE_ND, _C_SE_HMAX = 48, 49, 50, 51
+_C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 52, 53, 54, 55
+_N_C = 56
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -454,7 +541,17 @@ S_TIPX0, S_TIPX1, S_DP, S_FN_EDGE0, S_FN_EDGE1 = 20, 21, 22, 23, 24
 S_EXT, S_EXT_GAP0, S_EXT_GAP1, S_EXT_VOLUME, S_EXT_FN, S_CX, S_CY = 25, 26, 27, 28, 29, 30, 31
 S_DEPTH = 32
 S_SW_V, S_SW_INIT, S_SW_E0, S_SW_E1 = 33, 36, 37, 41
-N_STATE = 45
+#: per edge: the return-branch share z in [0, 1] (0: pressed, the loading table; 1: released,
+#: the return branch), the rest face's penetration at the last evaluation and whether the edge
+#: was on the surface then
+S_RET_Z0, S_RET_Z1, S_RET_D0, S_RET_D1, S_RET_ON0, S_RET_ON1 = 45, 46, 47, 48, 49, 50
+#: per edge: where its normal force acts along the surface [m] (the edge, or inside it by the
+#: vacuum share's inset)
+S_XA0, S_XA1 = 51, 52
+#: the full model's ANCF lips, per side (+, -): normal force [N], and the contact resultant's
+#: x-force [N] and moment about the surface frame's origin [N m] (read-outs for the history)
+S_EXT_FN0, S_EXT_FX0, S_EXT_M0, S_EXT_FN1, S_EXT_FX1, S_EXT_M1 = 53, 54, 55, 56, 57, 58
+N_STATE = 59
 
 
 def pack_constants(c: CupConstants):
@@ -491,6 +588,29 @@ def pack_constants(c: CupConstants):
         v[_C_NB], v[_C_B0] = float(len(c.tab_ba)), c.tab_ba[0]
         v[_C_DB] = (c.tab_ba[-1] - c.tab_ba[0]) / (len(c.tab_ba) - 1)
         td = np.vstack([td, np.array(c.tab_nb, dtype=np.float64)])
+    if c.tab_rn:
+        # two more rows of tab_d: the return branch's force and pressure length deficits
+        v[_C_RET_ROW], v[_C_RET_STICK] = float(td.shape[0]), c.ret_stick
+        td = np.vstack([td, np.array([c.tab_rn, c.tab_rl], dtype=np.float64)])
+    if c.tab_la:
+        # rows of tab_d from _C_LB_ROW: the pressure length [m] over the depths at the lip
+        # angles b0 + i db
+        v[_C_LB_ROW], v[_C_LB_N], v[_C_LB_B0] = float(td.shape[0]), float(len(c.tab_la)), c.tab_la[0]
+        v[_C_LB_DB] = (c.tab_la[-1] - c.tab_la[0]) / (len(c.tab_la) - 1)
+        td = np.vstack([td, np.array(c.tab_lr, dtype=np.float64)])
+    if c.se_angle:
+        # rows of tab_d from _C_SE_ROW: the angles, the vacuum levels (padded), the opening
+        # heights per angle (over the vacuum levels, padded), the force shapes per angle and vacuum
+        n = td.shape[1]
+        na, nd = len(c.se_angle), len(c.se_dp)
+
+        def pad(xs):
+            return list(xs) + [xs[-1]] * (n - len(xs))
+
+        rows = [pad(c.se_angle), pad(c.se_dp)] + [pad(r) for r in c.se_open] + [list(r) for r in c.se_shape]
+        v[_C_SE_ROW], v[_C_SE_NA], v[_C_SE_ND] = float(td.shape[0]), float(na), float(nd)
+        v[_C_SE_HMAX] = max(max(r) for r in c.se_open)
+        td = np.vstack([td, np.array(rows, dtype=np.float64)])
     tp = np.array([c.tab_dp, c.tab_e], dtype=np.float64) if c.tab_dp else np.zeros((2, 1))
     if c.tab_vr:
         # rows 2.. of tab_p: the chamber volume ratio at depth_m[k] over the vacuum levels
@@ -754,6 +874,116 @@ class CupState:
 @njit
 def _release_contacts(s):
     s[S_LIP_ON0] = s[S_LIP_ON1] = s[S_TRIG_ON] = s[S_RIM_ON0] = s[S_RIM_ON1] = 0.0
+    s[S_RET_ON0] = s[S_RET_ON1] = 0.0
+
+
+@njit
+def _return_share(cst, s, k, pen_d):
+    """The return-branch share ``z`` of lip edge ``k`` after its rest face moved to the
+    penetration ``pen_d`` [m] (< 0: short of the surface, a vacuum-steepened edge): released,
+    ``z -> 1`` as ``1 - exp(-u / u_s)`` over the release ``u``; pressed again, ``z -> 0`` the
+    same way (the stick-slip transition of the ANCF lip's tip, lip table ``return_stick_m``);
+    0 on first contact and without a return branch in the table. Records the edge as on the
+    surface at ``pen_d`` (for the next evaluation's increment and :func:`_sealed_open`'s
+    users)."""
+    iz = S_RET_Z0 + k
+    if cst[_C_RET_ROW] == 0.0:
+        s[iz] = 0.0
+    elif s[S_RET_ON0 + k] != 0.0:
+        dd = pen_d - s[S_RET_D0 + k]
+        us = cst[_C_RET_STICK]
+        if dd < 0.0:
+            s[iz] += (1.0 - s[iz]) * (1.0 - math.exp(dd / us))
+        elif dd > 0.0:
+            s[iz] -= s[iz] * (1.0 - math.exp(-dd / us))
+    else:
+        s[iz] = 0.0
+    s[S_RET_D0 + k] = pen_d
+    s[S_RET_ON0 + k] = 1.0
+    return s[iz]
+
+
+@njit
+def _pressure_length(cst, tab_d, ey, d):
+    """Pressure length [m] of a lip edge at the penetration ``d`` [m] of its rest face whose lip
+    meets the surface at ``beta = asin(-ey)``: the lip table's rows by angle, linear between the
+    angles and clamped at their ends; the aligned cup's ``pressure_length_m`` without them."""
+    nb = int(cst[_C_LB_N])
+    if nb == 0:
+        return _interp(tab_d[0], tab_d[2], d)
+    r0 = int(cst[_C_LB_ROW])
+    x = (math.asin(min(max(-ey, -1.0), 1.0)) - cst[_C_LB_B0]) / cst[_C_LB_DB]
+    if x <= 0.0:
+        return _interp(tab_d[0], tab_d[r0], d)
+    if x >= nb - 1:
+        return _interp(tab_d[0], tab_d[r0 + nb - 1], d)
+    i = int(x)
+    f = x - i
+    return (1.0 - f) * _interp(tab_d[0], tab_d[r0 + i], d) + f * _interp(tab_d[0], tab_d[r0 + i + 1], d)
+
+
+@njit
+def _bracket(row, n, x):
+    """``(i, f)``: ``x`` between ``row[i]`` and ``row[i + 1]`` of the increasing ``row[:n]``,
+    ``f`` in [0, 1] (clamped at the ends)."""
+    if x <= row[0]:
+        return 0, 0.0
+    if x >= row[n - 1]:
+        return n - 2, 1.0
+    i = 0
+    while i < n - 2 and x > row[i + 1]:
+        i += 1
+    return i, (x - row[i]) / (row[i + 1] - row[i])
+
+
+@njit
+def _sealed_open(cst, tab_d, tab_p, beta, dp):
+    """Height [m] of a sealed lip edge's rest face above the surface at which it lets go, for
+    the lip angle ``beta`` [rad] to the surface and the vacuum ``dp`` [Pa] (lip table
+    ``sealed_open_height_m``, bilinear, clamped in the angle; below the first vacuum level
+    scaled with the free reach ``reach_m``, which vanishes without vacuum)."""
+    r0 = int(cst[_C_SE_ROW])
+    na, nd = int(cst[_C_SE_NA]), int(cst[_C_SE_ND])
+    ia, fa = _bracket(tab_d[r0], na, beta)
+    d0 = tab_d[r0 + 1, 0]
+    idp, fd = _bracket(tab_d[r0 + 1], nd, dp if dp > d0 else d0)
+    h0 = (1.0 - fd) * tab_d[r0 + 2 + ia, idp] + fd * tab_d[r0 + 2 + ia, idp + 1]
+    h1 = (1.0 - fd) * tab_d[r0 + 3 + ia, idp] + fd * tab_d[r0 + 3 + ia, idp + 1]
+    h = (1.0 - fa) * h0 + fa * h1
+    if dp < d0:
+        if cst[_C_HAS_TDP] != 0.0:
+            e0 = _interp(tab_p[0], tab_p[1], d0)
+            h *= _interp(tab_p[0], tab_p[1], dp) / e0 if e0 > 0.0 else dp / d0
+        else:
+            h *= dp / d0
+    return h
+
+
+@njit
+def _sealed_shape(cst, tab_d, beta, dp, x):
+    """Force of a sealed lip edge whose rest face stands at the fraction ``x`` of its opening
+    height, over its force at the surface [1] (lip table ``sealed_force_shape``, bilinear in
+    angle and vacuum, linear in ``x``, clamped)."""
+    r0 = int(cst[_C_SE_ROW])
+    na, nd = int(cst[_C_SE_NA]), int(cst[_C_SE_ND])
+    n = tab_d.shape[1]
+    ia, fa = _bracket(tab_d[r0], na, beta)
+    idp, fd = _bracket(tab_d[r0 + 1], nd, dp)
+    if x <= 0.0:
+        return 1.0
+    u = x * (n - 1)
+    j = int(u)
+    if j >= n - 1:
+        j, fu = n - 2, 1.0
+    else:
+        fu = u - j
+    base = r0 + 2 + na
+    out = 0.0
+    for a, wa in ((ia, 1.0 - fa), (ia + 1, fa)):
+        for b, wb in ((idp, 1.0 - fd), (idp + 1, fd)):
+            r = base + a * nd + b
+            out += wa * wb * ((1.0 - fu) * tab_d[r, j] + fu * tab_d[r, j + 1])
+    return out
 
 
 @njit
@@ -935,7 +1165,13 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     b_free, m_p = _free_angle(cst, tab_d, tab_p, dp)
     reach_p = 2.0 * rho * math.sin(-0.5 * b_free) if dp > 0.0 else 0.0
     vol_section = with_lips and cst[_C_VOL_SECTION] != 0.0
-    if t0p >= reach_p and t0m >= reach_p and qy >= 0.0 and rbase - abs(drim) >= tl:
+    # a sealed edge short of the surface may stay on it up to its opening height (lip table
+    # sealed_*), beyond the free reach
+    se_on = with_lips and cst[_C_SE_ROW] != 0.0 and dp > 0.0
+    reach_top = reach_p
+    if se_on and (s[S_RET_ON0] != 0.0 or s[S_RET_ON1] != 0.0) and cst[_C_SE_HMAX] > reach_top:
+        reach_top = cst[_C_SE_HMAX]
+    if t0p >= reach_top and t0m >= reach_top and qy >= 0.0 and rbase - abs(drim) >= tl:
         # fast path: nothing touches
         if vol_section:
             s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_free, b_free)
@@ -959,10 +1195,12 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         ry = rbase + sg * drim
         t0y = t0p if k == 0 else t0m
         ia = S_LIP_A0 + 2 * k
+        prev_on = s[S_RET_ON0 + k] != 0.0
         if not with_lips:
             pass
-        elif t0y >= reach_p:
+        elif t0y >= reach_p and not (se_on and prev_on and t0y < cst[_C_SE_HMAX]):
             s[ia + 1] = 0.0
+            s[S_RET_ON0 + k] = 0.0
             _free_edge(s, k, t0y, sg * uy, ny, rough)
         else:
             rx = Cx + r0 * usx - h_l * nx
@@ -974,12 +1212,26 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             fy = ca0 * usy - sa0 * ny
             ty_free = 0.0
             if b_free < 0.0:
-                # free, vacuum-loaded edge: steepened to b_free; out of reach -> a leak gap
+                # free, vacuum-loaded edge: steepened to b_free
                 ty_free = py + rho * (ey * math.cos(b_free) + fy * math.sin(b_free))
-                if ty_free >= 0.0:
+            beta_e = 0.0
+            h_o = 0.0
+            if se_on and t0y > 0.0:
+                # a sealed edge short of the surface stays on it up to its opening height; a
+                # free one touches where its steepened lip reaches, within that height
+                beta_e = math.asin(min(max(-ey, -1.0), 1.0))
+                h_o = _sealed_open(cst, tab_d, tab_p, beta_e, dp)
+                if t0y >= h_o or (not prev_on and ty_free >= 0.0):
                     s[ia + 1] = 0.0
-                    _free_edge(s, k, ty_free, sg * uy, ny, rough)
+                    s[S_RET_ON0 + k] = 0.0
+                    _free_edge(s, k, t0y - h_o if t0y >= h_o else ty_free, sg * uy, ny, rough)
                     continue
+            elif b_free < 0.0 and ty_free >= 0.0:
+                # out of reach -> a leak gap
+                s[ia + 1] = 0.0
+                s[S_RET_ON0 + k] = 0.0
+                _free_edge(s, k, ty_free, sg * uy, ny, rough)
+                continue
             _swing_reset(s, k)
             s[S_EDGE0 + k] = 1.0
             if t0y > 0.0:
@@ -1028,14 +1280,34 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 # penetration; a steepened (vacuum-pulled) edge short of the surface carries
                 # the pressure share in proportion to how far it reaches past it
                 pen_d = -t0y
+                # a released edge is on (or on its way to) the return branch: the loading
+                # table less z times the branch's deficits (lip table return_*)
+                z = _return_share(cst, s, k, pen_d)
+                rr = int(cst[_C_RET_ROW])
                 if pen_d >= 0.0:
-                    l_p = _interp(tab_d[0], tab_d[2], pen_d)
+                    l_p = _pressure_length(cst, tab_d, ey, pen_d)
+                    n_el = _edge_force(cst, tab_d, ey, pen_d)
+                    if z > 0.0:
+                        l_p -= z * max(_interp(tab_d[0], tab_d[rr + 1], pen_d), 0.0)
+                        n_el -= z * max(_interp(tab_d[0], tab_d[rr], pen_d), 0.0)
+                        if l_p < 0.0:
+                            l_p = 0.0
+                        if n_el < 0.0:
+                            n_el = 0.0
                     n_p = dp * w_p * l_p
-                    n0 = _edge_force(cst, tab_d, ey, pen_d) + n_p
+                    n0 = n_el + n_p
                 else:
-                    ext = t0y - ty_free if b_free < 0.0 else 0.0
-                    l_p = tab_d[2, 0]
-                    n_p = dp * w_p * l_p * (1.0 - t0y / ext) if ext > 0.0 else 0.0
+                    l_p = _pressure_length(cst, tab_d, ey, 0.0)
+                    if z > 0.0:
+                        l_p -= z * tab_d[rr + 1, 0]
+                        if l_p < 0.0:
+                            l_p = 0.0
+                    if h_o > 0.0:
+                        # the ANCF edge pulled off: its force over the height (lip table)
+                        n_p = dp * w_p * l_p * _sealed_shape(cst, tab_d, beta_e, dp, t0y / h_o)
+                    else:
+                        ext = t0y - ty_free if b_free < 0.0 else 0.0
+                        n_p = dp * w_p * l_p * (1.0 - t0y / ext) if ext > 0.0 else 0.0
                     n0 = n_p
                 # the vacuum share acts on the lip's outer face along the pressure length l_p
                 # from the edge inwards: its resultant sits p_centre * l_p inside the edge
@@ -1078,6 +1350,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             xa = tx
             if inset > 0.0:
                 xa = tx - inset if tx > Cx else tx + inset
+            s[S_XA0 + k] = xa
             M += (xa - bx) * fn + by * ft
         # holder rim at the root, on the flattened lip
         ir = S_RIM_A0 + 2 * k

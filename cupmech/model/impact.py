@@ -83,6 +83,19 @@ def hold_check(adhesion: float, mu: float, weight: float, phi_s: float) -> bool:
     return n_avail > 0.0 and mu * n_avail >= weight * abs(math.sin(phi_s))
 
 
+#: per-cup time histories of a recorded impact (``record=True``): the cup's chamber gauge
+#: pressure [Pa], trigger gap [m], seal, normal force [N], trigger force [N], edge gaps [m],
+#: tilt [rad]; the mouth centre in the surface frame [m]; and, for the full model, its ANCF lips'
+#: contact per side (+, -): normal force [N], x-force [N] and moment about the surface frame's
+#: origin [N m] (zero in the reduced model) -- what ``benchmarks/lip_replay.py`` replays the
+#: reduced lips along
+_CUP_HISTORY_ROW = (("cx", _cup.S_CX), ("cy", _cup.S_CY),
+                    ("lip_fn_pos", _cup.S_EXT_FN0), ("lip_fx_pos", _cup.S_EXT_FX0), ("lip_m0_pos", _cup.S_EXT_M0),
+                    ("lip_fn_neg", _cup.S_EXT_FN1), ("lip_fx_neg", _cup.S_EXT_FX1), ("lip_m0_neg", _cup.S_EXT_M1))
+_CUP_HISTORY = ("gauge", "delta", "sealed", "force", "trigger_force", "gap_pos", "gap_neg", "tilt") + tuple(
+    k for k, _ in _CUP_HISTORY_ROW)
+
+
 @dataclass
 class ImpactSetup:
     """Plain inputs of one impact (design objects are frozen pydantic models, picklable)."""
@@ -557,7 +570,7 @@ class ImpactModel:
             hst = rec.history = {"t": [], "y": [], "z": [], "phi": [], "vy": [], "vz": [], "omega": [],
                                  "normal_force": [], "plenum_gauge": []}
             for cu in self.cups:
-                for k in ("gauge", "delta", "sealed", "force", "trigger_force", "gap_pos", "gap_neg", "tilt"):
+                for k in _CUP_HISTORY:
                     hst[f"{cu.name}:{k}"] = []
             for i in range(1, len(self.bodies)):
                 for k in ("", ":pivot_torque", ":fx", ":fy"):
@@ -582,6 +595,9 @@ class ImpactModel:
             hst[f"{cu.name}:gap_pos"].append(st.gap_edge[0])
             hst[f"{cu.name}:gap_neg"].append(st.gap_edge[1])
             hst[f"{cu.name}:tilt"].append(st.tilt)
+            row = st.s
+            for k, i in _CUP_HISTORY_ROW:
+                hst[f"{cu.name}:{k}"].append(float(row[i]))
         for i in range(1, len(self.bodies)):
             b = self.bodies[i]
             hst[f"slider{i}"].append(b.th - a.th)

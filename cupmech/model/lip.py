@@ -1160,6 +1160,7 @@ class LipBatch:
         gmin = gaps.min(axis=1)
         self.last_gap = gmin
         k, d, mu, vr = self.law
+        fns = None
         if self.active_set:
             if self.flags.any():
                 _, fns, fts = active_set_contact_force(x, xd, p, n, vp, self.flags, self.slip, self.anchor,
@@ -1172,6 +1173,15 @@ class LipBatch:
             _, fns, fts = plane_contact_force(x, xd, p, n, vp, stiffness=k, damping=d, mu=mu, v_reg=vr,
                                               offset=self.off)
             fn, ft = fns.sum(axis=1), fts.sum(axis=1)
+        # per lip: the contact resultant (F_x, F_y, M_z about the origin) [N, N, N m]
+        if fns is None:
+            self.last_resultants = np.zeros((self.n_lips, 3))
+        else:
+            tn = np.array([-n[1], n[0]])
+            fx = fns * n[0] + fts * tn[0]
+            fy = fns * n[1] + fts * tn[1]
+            self.last_resultants = np.stack([fx.sum(axis=1), fy.sum(axis=1),
+                                             (x[:, :, 0] * fy - x[:, :, 1] * fx).sum(axis=1)], axis=1)
         return vol, gmin, fn, ft
 
     def set_pressure_differences(self, mbs, q, dp, lips=None) -> np.ndarray:

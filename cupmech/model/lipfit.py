@@ -147,12 +147,13 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
     return {"depth_mm": list(depths_mm), "N+": fp, "N-": fm, "gap+": gp, "gap-": gm}
 
 
-def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, lip_elements: int | None = 4,
-                       speed: float = 0.02, model=None, cup=None, surface=None):
+def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, dp: float = 0.0,
+                       lip_elements: int | None = 4, speed: float = 0.02, model=None, cup=None, surface=None):
     """One ANCF lip side (+1) of a fixed cup pressed by a surface that its lip meets at the
     angle ``beta_deg`` (35 deg: the aligned cup; larger: the low edge of a tilted cup, smaller:
-    the high one); returns the edge's normal force [N] at each depth [mm] of its rest face past
-    the surface (the median of five samples 0.05 mm apart, as :func:`full_lip_response`)."""
+    the high one), under the constant chamber vacuum ``dp`` [Pa] (as :func:`full_lip_response`);
+    returns the edge's normal force [N] at each depth [mm] of its rest face past the surface (the
+    median of five samples 0.05 mm apart, as :func:`full_lip_response`)."""
     import numpy as np
 
     from cupmech.model import _exu
@@ -166,7 +167,7 @@ def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, 
     plane = Plane(point=(lam * n[0], lam * n[1]), normal=n, velocity=(speed * n[0], speed * n[1]))
     sc, mbs = _exu.new_system()
     hs = _ground_lips(mbs, cup, model, surface, plane, lip_elements, sides=(+1,))
-    ss = _press_settings(mbs, hs, model, None)
+    ss = _press_settings(mbs, hs, model, (lambda t: dp) if dp else None)
     return _press_samples(mbs, ss, model, hs, depths_mm, speed)[0][0]
 
 
@@ -229,6 +230,314 @@ TABLE_EDGE_ANGLES_DEG = (5.0, 15.0, 25.0, 35.0, 45.0, 55.0, 65.0, 75.0)
 CHECK_CASES = ((10.0, 0.0), (20.0, 0.0), (0.0, 30e3))
 
 
+def _edge_cycle(beta_deg: float, dp: float, dmax_mm: float, depths_mm, *, lip_elements: int | None = 4,
+                speed: float = 0.02):
+    """One ANCF lip side pressed at ``speed`` to ``dmax_mm`` and released at ``speed`` (as
+    :func:`full_edge_response`, the constant vacuum ``dp`` on from the start); the edge's normal
+    force [N] at each of ``depths_mm`` (<= ``dmax_mm``) on the way in and on the way out (each
+    the median of five samples 0.05 mm apart, as :func:`full_lip_response`)."""
+    import numpy as np
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, lip_section
+
+    cup, model, surface = _designs()
+    sec = lip_section(cup)
+    n = np.asarray(_plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle)))
+    lam = float(_lip_tips(cup)[0] @ n) - 0.5 * sec.thickness - 1e-4
+    t_turn = (1e-3 * dmax_mm + 1e-4) / speed
+
+    def motion(t):
+        if t < t_turn:
+            return (lam + speed * t) * n, n, speed * n
+        return (lam + speed * (2.0 * t_turn - t)) * n, n, -speed * n
+
+    sc, mbs = _exu.new_system()
+    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements, sides=(+1,))
+    ss = _press_settings(mbs, hs, model, (lambda t: dp) if dp else None)
+    t, load, unload = 0.0, {}, {}
+    ds = sorted(float(x) for x in depths_mm if x <= dmax_mm + 1e-9)
+    for d in ds:
+        fs = []
+        for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
+            if d + dd > dmax_mm + 1e-9:
+                continue
+            t = _solve_span(mbs, ss, model, t, (1e-3 * max(d + dd, 0.0) + 1e-4) / speed)
+            fs.append(float(hs[0].normal_force(mbs)))
+        load[d] = float(np.median(fs))
+    for d in reversed(ds):
+        fs = []
+        for dd in (0.1, 0.05, 0.0, -0.05, -0.1):
+            if d + dd > dmax_mm + 1e-9 or d + dd < 0.0:
+                continue
+            t = _solve_span(mbs, ss, model, t, 2.0 * t_turn - (1e-3 * (d + dd) + 1e-4) / speed)
+            fs.append(float(hs[0].normal_force(mbs)))
+        unload[d] = float(np.median(fs))
+    return [load[d] for d in ds], [unload[d] for d in ds]
+
+
+#: peak depths [mm] of the release experiments (:func:`return_branch_from_full`) and the peak
+#: depth of the return branch itself (deeper than the table, so that its tip slides back over
+#: all the table's depths)
+RELEASE_DMAX_MM = (1.0, 2.0, 3.0, 4.0, 5.5)
+RETURN_DMAX_MM = 8.0
+
+
+def _deficits(cycles, ds, dps, w):
+    """Per depth of ``ds``: the way-in minus way-out force without vacuum [N] and the same of
+    the pressure length [m] (least squares over ``dps``), from ``cycles[dp] = (in, out)``."""
+    d0 = [a - b for a, b in zip(*cycles[0.0])]
+    den = sum((dp * w) ** 2 for dp in dps)
+    dl = []
+    for i in range(len(ds)):
+        num = sum(dp * w * ((cycles[dp][0][i] - cycles[dp][1][i]) - d0[i]) for dp in dps)
+        dl.append(num / den)
+    return d0, dl
+
+
+def return_branch_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TABLE_DP, *,
+                            dmax_mm: float = RETURN_DMAX_MM, release_dmax_mm=RELEASE_DMAX_MM,
+                            beta_deg: float = 35.0) -> dict:
+    """The ANCF lip edge's friction hysteresis, for the reduced lip's two-branch edge law.
+
+    A lip edge pressed into the surface slides outwards and friction adds to its force (the way
+    in, the loading table); released, its tip first sticks, then slides back inwards and
+    friction takes off (the way out, the *return branch*): at the same depth the released lip
+    pushes less. From :func:`_edge_cycle` at the angle ``beta_deg`` (35: the aligned cup):
+
+    * the return branch, pressed to ``dmax_mm`` (past the table) and released: the deficit of
+      the force without vacuum ``return_force_deficit_N`` and of the pressure length
+      ``return_pressure_length_deficit_m`` (least squares over ``dps`` as
+      :func:`lip_table_from_full`) at each table depth, clipped at 0;
+    * the transition, from releases of ``release_dmax_mm``: the share ``z`` of the return
+      deficit reached after a release ``u`` follows ``1 - exp(-u / u_s)``; ``return_stick_m``
+      = ``u_s``, least squares on the vacuum deficits (golden-section search over 0.05-3 mm).
+
+    Returns the three and the release rows ``release`` (``dmax_mm``, ``depth_mm``,
+    ``pressure_length_deficit_m``) as checks."""
+    import numpy as np
+
+    from cupmech.model.lip import lip_section
+
+    cup, _, _ = _designs()
+    w = lip_section(cup).width
+    ds = [float(x) for x in depths_mm]
+    cyc = {dp: _edge_cycle(beta_deg, dp, dmax_mm, ds, lip_elements=lip_elements) for dp in (0.0,) + tuple(dps)}
+    d0, dl = _deficits(cyc, ds, dps, w)
+    ret_n = [max(x, 0.0) for x in d0]
+    ret_l = [max(x, 0.0) for x in dl]
+    rows = []
+    for dm in release_dmax_mm:
+        dsr = [x for x in ds if x <= dm + 1e-9]
+        cr = {dp: _edge_cycle(beta_deg, dp, dm, dsr, lip_elements=lip_elements) for dp in (0.0,) + tuple(dps)}
+        rows.append({"dmax_mm": dm, "depth_mm": dsr, "pressure_length_deficit_m": _deficits(cr, dsr, dps, w)[1]})
+
+    def sse(us):
+        e = 0.0
+        for r in rows:
+            for d, x in zip(r["depth_mm"], r["pressure_length_deficit_m"]):
+                z = 1.0 - math.exp(-(r["dmax_mm"] - d) / us)
+                e += (x - z * float(np.interp(d, ds, ret_l))) ** 2
+        return e
+
+    lo, hi = 0.05, 3.0
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    for _ in range(60):
+        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
+        if sse(a) < sse(b):
+            hi = b
+        else:
+            lo = a
+    return {"return_force_deficit_N": ret_n, "return_pressure_length_deficit_m": ret_l,
+            "return_stick_m": 1e-3 * 0.5 * (lo + hi), "return_dmax_m": 1e-3 * dmax_mm, "release": rows,
+            "return_beta_deg": beta_deg}
+
+
+#: lip angles [deg] (35: the aligned cup; smaller: the high edge of a tilted cup) and vacuum
+#: levels [Pa] of the sealed-edge table (:func:`sealed_edge_from_full`), and its height grid
+#: (fractions of the opening height; as many points as the table's depths, so that its rows
+#: sit in the same array)
+SEALED_ANGLES_DEG = (5.0, 15.0, 25.0, 35.0)
+SEALED_DP = (20e3, 40e3, 60e3, 80e3, 100e3)
+
+
+def sealed_edge_pull(beta_deg: float, dp: float, *, depth_mm: float = 1.0, speed: float = 0.02, ramp: float = 0.03,
+                     dh_mm: float = 0.05, lip_elements: int = 4):
+    """One ANCF lip side sealed as in a perch and pulled off: pressed by a surface that its lip
+    meets at ``beta_deg`` to ``depth_mm`` without vacuum, the vacuum ramped to ``dp`` [Pa] over
+    ``ramp`` s, and then the surface recedes along its normal at ``speed``. Returns ``(h_open
+    [m], rows)``: the height of the edge's rest face above the surface at which the edge
+    lets go (its seal gap passes 10 um; the last height reached if the solver stops at the
+    snap) and ``(h [m], normal force [N])`` every ``dh_mm`` on the way."""
+    import numpy as np
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, lip_section
+
+    cup, model, surface = _designs()
+    sec = lip_section(cup)
+    n = np.asarray(_plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle)))
+    lam = float(_lip_tips(cup)[0] @ n) - 0.5 * sec.thickness        # the rest face touches here
+    t_press = (1e-3 * depth_mm + 1e-4) / speed
+    t_vac = t_press + 0.005
+    t_pull = t_vac + ramp + 0.005
+
+    def motion(t):
+        if t < t_press:
+            d, v = speed * t - 1e-4, speed
+        elif t < t_pull:
+            d, v = 1e-3 * depth_mm, 0.0
+        else:
+            d, v = 1e-3 * depth_mm - speed * (t - t_pull), -speed
+        return (lam + d) * n, n, v * n
+
+    sc, mbs = _exu.new_system()
+    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements, sides=(+1,))
+    ss = _press_settings(mbs, hs, model, lambda t: dp * min(max(t - t_vac, 0.0) / ramp, 1.0))
+    t = _solve_span(mbs, ss, model, 0.0, t_pull)
+    rows, h, dh = [], -1e-3 * depth_mm, 1e-3 * dh_mm
+    while h < 0.015:
+        try:
+            t = _solve_span(mbs, ss, model, t, t_pull + (h + dh + 1e-3 * depth_mm) / speed)
+        except Exception:      # the solver stops at the snap-off: the last converged height
+            return h, rows
+        h += dh
+        if float(hs[0].seal_gap(mbs)) > 1e-5:
+            return h, rows
+        rows.append((h, float(hs[0].normal_force(mbs))))
+    return h, rows
+
+
+def sealed_edge_from_full(lip_elements: int = 4, angles_deg=SEALED_ANGLES_DEG, dps=SEALED_DP,
+                          n_x: int = len(TABLE_DEPTHS_MM)) -> dict:
+    """The reduced lip's sealed-edge law from :func:`sealed_edge_pull`: per lip angle and vacuum
+    the height ``h_open`` [m] of the rest face above the surface at which a sealed edge lets go
+    (``sealed_open_height_m``, rows per angle over ``dps``) and the shape of its force on the
+    way, ``N(x h_open) / N(0)`` at ``x = 0, 1/(n_x - 1), ..., 1`` (``sealed_force_shape``, one
+    row per angle and vacuum, angle-major; the last point is the force just before the snap)."""
+    import numpy as np
+
+    ho, shape = [], []
+    for b in angles_deg:
+        row = []
+        for dp in dps:
+            h_open, rows = sealed_edge_pull(b, dp, lip_elements=lip_elements)
+            hh = np.array([r[0] for r in rows if r[0] >= -1e-9])
+            nn = np.array([r[1] for r in rows if r[0] >= -1e-9])
+            n0 = float(np.interp(0.0, hh, nn)) if len(hh) else 0.0
+            xs = np.linspace(0.0, 1.0, n_x)
+            f = np.interp(xs * h_open, hh, nn) / n0 if n0 > 0.0 else np.zeros(n_x)
+            shape.append([float(min(max(v, 0.0), 1.0)) for v in f])
+            row.append(float(h_open))
+        ho.append(row)
+    return {"sealed_edge_angle_rad": [math.radians(b) for b in angles_deg], "sealed_edge_dp_Pa": list(dps),
+            "sealed_open_height_m": ho, "sealed_force_shape": shape}
+
+
+#: lip angles [deg] of the pressure-length-by-angle table: the force-by-angle table's up to
+#: 55 deg (pressed under the vacuum, a steeper lip folds: at 65 deg the vacuum share falls
+#: between 20 and 40 kPa, at 75 deg and 60 kPa the solver stops)
+PRESSURE_ANGLES_DEG = tuple(b for b in TABLE_EDGE_ANGLES_DEG if b <= 55.0)
+
+
+def pressure_length_by_angle(force_by_angle, lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM[1:], dps=TABLE_DP,
+                             angles_deg=PRESSURE_ANGLES_DEG) -> list:
+    """Pressure length [m] of a lip edge by the angle at which its lip meets the surface: per
+    angle of ``angles_deg`` (the first rows of the force-by-angle table) the least-squares ``l(d)`` with which the edge pressed under the
+    vacuum (:func:`full_edge_response` with ``dp``) carries ``dp w l`` more than without
+    (``force_by_angle``: its rows without vacuum, 0 at depth 0 first), over ``dps``, as
+    :func:`lip_table_from_full` does for the aligned cup; depth 0 extrapolates the first two
+    points. One row per angle over ``[0] + depths_mm``."""
+    from cupmech.model.lip import lip_section
+
+    cup, _, _ = _designs()
+    w = lip_section(cup).width
+    d = [float(x) for x in depths_mm if x > 0.0]
+    rows = []
+    for b, n0 in zip(angles_deg, force_by_angle):
+        num = [0.0] * len(d)
+        den = 0.0
+        for dp in dps:
+            f = full_edge_response(b, d, dp=dp, lip_elements=lip_elements)
+            for i in range(len(d)):
+                num[i] += dp * w * (f[i] - n0[i + 1])
+            den += (dp * w) ** 2
+        ell = [max(x / den, 0.0) for x in num]
+        l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
+        rows.append([l0] + ell)
+    return rows
+
+
+def _reduced_edge_pose(beta_deg: float, model=None):
+    """The reduced cup (lips only) tilted so that the lip of its edge 0 meets the surface at
+    ``beta_deg`` (35: aligned): ``(constants, state, ev, h0)`` with ``ev(h, vh, dt)`` evaluating
+    it with edge 0's rest face at the height ``h`` [m] above the surface, moving at ``vh``."""
+    from cupmech.model.cup import evaluate_cup
+
+    cup, model, surface = _designs(model)
+    c, st, _ = _reduced_lips(cup, model, surface)
+    th = math.radians(35.0 - beta_deg)          # tilting by +th raises edge 0 and flattens its lip's angle
+    nx, ny = math.sin(th), -math.cos(th)
+    mu, rough = surface.contact.mu, surface.contact.roughness_gap
+    kt, ct = model.contact.stiffness, model.contact.damping
+    off = c.tip_offset - c.R_tip * math.sin(th)
+
+    def ev(h, vh, dt):
+        evaluate_cup(c, st, 0.0, h + off, nx, ny, 0.0, h + off + 0.02, 0.0, vh, 0.0, mu, kt, ct, 0.0, rough, dt)
+
+    return c, st, ev
+
+
+def reduced_edge_cycle(beta_deg: float, dp: float, dmax_mm: float, depths_mm, *, speed: float = 0.02,
+                       step: float = 2e-4, model=None):
+    """The reduced counterpart of :func:`_edge_cycle`: edge 0 of the reduced lip (its lip at
+    ``beta_deg`` to the surface, the vacuum ``dp`` on from the start) pressed at ``speed`` to
+    ``dmax_mm`` and released; its normal force [N] at each of ``depths_mm`` on the way in and
+    out."""
+    c, st, ev = _reduced_edge_pose(beta_deg, model)
+    st.dp = dp
+    ds = sorted(float(x) for x in depths_mm if x <= dmax_mm + 1e-9)
+    load, unload, h = {}, {}, 1e-4
+    for d in ds:
+        while -h < 1e-3 * d - 1e-12:
+            h = max(h - speed * step, -1e-3 * d)
+            ev(h, -speed, step)
+        load[d] = st.fn_edge[0]
+    while -h < 1e-3 * dmax_mm - 1e-12:
+        h = max(h - speed * step, -1e-3 * dmax_mm)
+        ev(h, -speed, step)
+    for d in reversed(ds):
+        while -h > 1e-3 * d + 1e-12:
+            h = min(h + speed * step, -1e-3 * d)
+            ev(h, speed, step)
+        unload[d] = st.fn_edge[0]
+    return [load[d] for d in ds], [unload[d] for d in ds]
+
+
+def reduced_sealed_edge_pull(beta_deg: float, dp: float, *, depth_mm: float = 1.0, speed: float = 0.02,
+                             ramp: float = 0.03, step: float = 2e-4, model=None):
+    """The reduced counterpart of :func:`sealed_edge_pull`: edge 0 pressed to ``depth_mm``, the
+    vacuum ramped to ``dp`` over ``ramp``, then pulled off at ``speed``; returns ``(h_open [m],
+    rows)`` as that function (``rows``: ``(h [m], force [N])`` every step)."""
+    c, st, ev = _reduced_edge_pose(beta_deg, model)
+    h = 1e-4
+    while h > -1e-3 * depth_mm:
+        h -= speed * step
+        ev(h, -speed, step)
+    n = max(1, int(round(ramp / step)))
+    for k in range(1, n + 1):
+        st.dp = dp * k / n
+        ev(h, 0.0, step)
+    rows = []
+    while h < 0.015:
+        h += speed * step
+        ev(h, speed, step)
+        if not st.edge_in[0]:
+            return h, rows
+        rows.append((h, st.fn_edge[0]))
+    return h, rows
+
+
 def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TABLE_DP):
     """The reduced lip's edge law from the ANCF lip of an aligned cup: the static edge force
     without vacuum ``force_N(depth)`` and the pressure length ``l(depth)`` [m] with which the
@@ -257,7 +566,10 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     vr = vacuum_volume_from_full(lip_elements, [0.0] + d, rdp)
     sw = swing_from_full(lip_elements)
     fb = [[0.0] + full_edge_response(b, d, lip_elements=lip_elements) for b in TABLE_EDGE_ANGLES_DEG]
-    return {"swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+    lb = pressure_length_by_angle(fb, lip_elements, d, dps)
+    ret = return_branch_from_full(lip_elements, [0.0] + d, dps)
+    sealed = sealed_edge_from_full(lip_elements)
+    return {"pressure_length_angle_rad": [math.radians(b) for b in PRESSURE_ANGLES_DEG], "pressure_length_by_angle_m": lb, "sealed": sealed, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
             "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
@@ -626,6 +938,37 @@ def write_table(tab: dict, path) -> None:
                   "# one column per depth_m of the edge's rest face past the surface",
                   "edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["edge_angle_rad"]) + "]",
                   "force_by_angle_N = [" + ", ".join(arr(r) for r in tab["force_by_angle_N"]) + "]"]
+    ret = tab.get("return")
+    if ret:
+        lines += ["# return branch of a released lip edge (model.reduced_lip.hysteresis = \"ancf_return\"; return_branch_from_full):",
+                  f"# one lip side at {ret['return_beta_deg']:g} deg (the aligned cup) pressed to {1e3 * ret['return_dmax_m']:g} mm and released at 0.02 m/s under"
+                  " the table's vacuum levels; its",
+                  "# tip slides back and friction takes off: at each depth_m the way-in minus way-out force without vacuum [N]",
+                  "# and pressure length [m] (least squares over the vacuum levels), clipped at 0. return_stick_m: the release",
+                  "# over which a pressed edge reaches the branch, 1 - exp(-u / u_s), least squares on releases from "
+                  + ", ".join(f"{x['dmax_mm']:g}" for x in ret["release"]) + " mm",
+                  f"return_force_deficit_N = {arr(ret['return_force_deficit_N'])}",
+                  f"return_pressure_length_deficit_m = {arr(ret['return_pressure_length_deficit_m'])}",
+                  f"return_stick_m = {ret['return_stick_m']:.6g}"]
+    if tab.get("pressure_length_by_angle_m"):
+        lines += ["# pressure length by the angle at which the lip meets the surface (model.reduced_lip.pressure_by_angle;",
+                  "# pressure_length_by_angle): one lip side pressed under the vacuum at each edge_angle_rad, least squares over",
+                  f"# dp = {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa against force_by_angle_N; one row per angle (up to 55 deg: steeper",
+                  "# lips fold under the vacuum), one column per depth_m",
+                  "pressure_length_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["pressure_length_angle_rad"]) + "]",
+                  "pressure_length_by_angle_m = [" + ", ".join(arr(r) for r in tab["pressure_length_by_angle_m"]) + "]"]
+    se = tab.get("sealed")
+    if se:
+        lines += ["# sealed lip edge pulled off (model.reduced_lip.sealed_edge = \"ancf_pull\"; sealed_edge_from_full): one lip side",
+                  "# sealed as in a perch (pressed 1 mm by a surface its lip meets at sealed_edge_angle_rad, then the vacuum",
+                  "# sealed_edge_dp_Pa ramped), the surface then receding at 0.02 m/s. sealed_open_height_m: per angle over the",
+                  "# vacuum levels, the height of the edge's rest face above the surface at which it lets go; sealed_force_shape:",
+                  "# per angle and vacuum (angle-major), its force at x = 0 .. 1 of that height (len(depth_m) points) over the force",
+                  "# at x = 0",
+                  "sealed_edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in se["sealed_edge_angle_rad"]) + "]",
+                  f"sealed_edge_dp_Pa = {arr(se['sealed_edge_dp_Pa'])}",
+                  "sealed_open_height_m = [" + ", ".join(arr(r) for r in se["sealed_open_height_m"]) + "]",
+                  "sealed_force_shape = [" + ", ".join(arr(r) for r in se["sealed_force_shape"]) + "]"]
     sw = tab.get("swing")
     if sw:
         lines += ["# inertial swing of a free lip edge (model.reduced_lip.swing; swing_from_full): one lip side clamped to a fixed",

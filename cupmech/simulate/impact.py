@@ -145,7 +145,7 @@ def load_impact_designs(gripper="md_gripper.toml", quadrotor=None, pneumatics=No
 
 def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_ys, dv_zs, phi_e,
                     fidelity="reduced", quadrotor=None, pneumatics=None, surface=None, model=None,
-                    overrides=None, seed=None, record=False, step_size=None) -> ImpactResult:
+                    overrides=None, seed=None, record=False, step_size=None, record_every: int = 5) -> ImpactResult:
     """Simulate one planar perch impact and classify its outcome from the mechanics.
 
     Parameters
@@ -172,6 +172,9 @@ def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_y
         Accepted for the study interface; the simulation is deterministic.
     record : bool
         Keep time histories (``ImpactResult.to_pandas()``).
+    record_every : int
+        With ``record``: keep every ``record_every``-th step (1: every step, as
+        ``benchmarks/lip_replay.py`` needs), 1 .. 1000.
     step_size : float, optional
         Time step [s]; default ``model.solver.step_size`` (``full`` uses ``full_step_size``).
 
@@ -189,12 +192,15 @@ def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_y
         raise CupmechInputError(f"simulate_impact: fidelity must be one of {FIDELITIES}, got {fidelity!r}")
     if step_size is not None:
         step_size = _finite("step_size", step_size, 1e-6, 1e-3)
+    if isinstance(record_every, bool) or not isinstance(record_every, int) or not 1 <= record_every <= 1000:
+        raise CupmechInputError(f"simulate_impact: record_every must be an integer in 1 .. 1000, got {record_every!r}")
     designs = load_impact_designs(gripper, quadrotor, pneumatics, surface, model, overrides)
     from cupmech.model.impact import ImpactModel, ImpactSetup
     from cupmech.simulate.outcome import classify
 
     setup = ImpactSetup(phi_s=phi_s, surface_speed=surface_speed, dv_ys=dv_ys, dv_zs=dv_zs, phi_e=phi_e,
-                        fidelity=fidelity, record=bool(record), step_size=step_size, **designs)
+                        fidelity=fidelity, record=bool(record), step_size=step_size,
+                        record_every=record_every, **designs)
     if fidelity == "full":
         from cupmech.model.impact_full import FullImpactModel
 

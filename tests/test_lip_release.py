@@ -1,0 +1,125 @@
+"""A lip edge released and a sealed edge pulled off: the reduced lip's return branch
+(``model.reduced_lip.hysteresis = "ancf_return"``) and sealed-edge law
+(``model.reduced_lip.sealed_edge = "ancf_pull"``) against their tables and the ANCF lip.
+
+* ``test_closed_form_*``: pressed only, the return branch changes nothing; released by ``u``
+  the edge force is the loading table's less ``(1 - exp(-u / u_s))`` times the tabulated
+  deficits, exactly; the sealed edge lets go at the tabulated opening height (at the table's
+  angles and vacuum levels, to one pull step) and carries the tabulated force shape;
+* ``test_validation_*``: off the tables' grids (50 kPa, 30 deg), against the ANCF lip edge in
+  the same experiments (:func:`cupmech.model.lipfit._edge_cycle`,
+  :func:`cupmech.model.lipfit.sealed_edge_pull`);
+* ``test_bad_*``: a malformed table gets one clear line.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import cupmech
+from cupmech.design.overrides import override
+from cupmech.errors import CupmechInputError
+from cupmech.model.cup import lip_return_branch, lip_sealed_edge, lip_table
+from cupmech.model.lipfit import (_edge_cycle, reduced_edge_cycle, reduced_sealed_edge_pull, sealed_edge_pull)
+
+DEPTHS_MM = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
+
+
+def _model(**kw):
+    return override(cupmech.load_model_params(), {f"reduced_lip.{k}": v for k, v in kw.items()})
+
+
+def test_closed_form_return_branch_leaves_the_pressed_edge_alone():
+    on, off = _model(hysteresis="ancf_return"), _model(hysteresis="none")
+    li_on, _ = reduced_edge_cycle(35.0, 40e3, 5.5, DEPTHS_MM, model=on)
+    li_off, lo_off = reduced_edge_cycle(35.0, 40e3, 5.5, DEPTHS_MM, model=off)
+    assert li_on == pytest.approx(li_off, rel=1e-12)
+    assert lo_off == pytest.approx(li_off, rel=1e-12)        # no hysteresis: the same way back
+
+
+@pytest.mark.parametrize("dp", [0.0, 40e3])
+def test_closed_form_released_edge_loses_the_tabulated_deficit(dp):
+    depth, force, length = (np.asarray(x) for x in lip_table()[:3])
+    dn, dl, u_s = (np.asarray(x) if i < 2 else x for i, x in enumerate(lip_return_branch()))
+    w = cupmech.model.cup.cup_constants(cupmech.load_cup(), cupmech.load_model_params()).w_p
+    dmax = 5.5
+    li, lo = reduced_edge_cycle(35.0, dp, dmax, DEPTHS_MM, model=_model(hysteresis="ancf_return"))
+    for d, a, b in zip(DEPTHS_MM, li, lo):
+        z = 1.0 - math.exp(-1e-3 * (dmax - d) / u_s)
+        expect = a - z * (float(np.interp(1e-3 * d, depth, dn)) + dp * w * float(np.interp(1e-3 * d, depth, dl)))
+        assert b == pytest.approx(max(expect, 0.0), rel=1e-6, abs=1e-9), d
+
+
+@pytest.mark.parametrize("beta_deg, dp", [(35.0, 60e3), (25.0, 80e3), (15.0, 40e3), (5.0, 100e3)])
+def test_closed_form_sealed_edge_lets_go_at_the_tabulated_height(beta_deg, dp):
+    ang, dps, h_open, _ = lip_sealed_edge()
+    i, j = [round(math.degrees(a), 6) for a in ang].index(beta_deg), list(dps).index(dp)
+    h, rows = reduced_sealed_edge_pull(beta_deg, dp, model=_model(sealed_edge="ancf_pull"))
+    step = 0.02 * 2e-4
+    assert h_open[i][j] <= h <= h_open[i][j] + 2 * step
+    # without the law, the free lip's reach decides: at high vacuum it caps at the lip parallel to
+    # the axis, short of the ANCF edge's opening height at these angles
+    h_free, _ = reduced_sealed_edge_pull(beta_deg, dp)
+    assert h_free != pytest.approx(h, abs=5 * step)
+
+
+def test_closed_form_sealed_edge_force_follows_the_tabulated_shape():
+    ang, dps, h_open, shape = lip_sealed_edge()
+    i, j = 3, 2                                   # 35 deg, 60 kPa
+    h, rows = reduced_sealed_edge_pull(35.0, 60e3, model=_model(sealed_edge="ancf_pull"))
+    hs = np.array([r[0] for r in rows])
+    fs = np.array([r[1] for r in rows])
+    f0 = float(np.interp(0.0, hs, fs))
+    xs = np.linspace(0.0, 1.0, len(shape[0]))
+    for x, phi in zip(xs[1:-1], shape[i * len(dps) + j][1:-1]):
+        assert float(np.interp(x * h_open[i][j], hs, fs)) / f0 == pytest.approx(phi, abs=0.02), x
+
+
+def test_validation_release_against_the_ancf_lip_off_the_fitted_vacuum_levels():
+    """Pressed to 5.5 mm and released under 50 kPa (the deficits were fitted at 20/40/60 kPa):
+    on the way out the reduced edge stays within 1.0 N of the ANCF edge (the ANCF forces are
+    the medians of five samples 0.05 mm apart; its way-in forces scatter by ~1 N between
+    neighbouring depths as its contact points switch), and it loses force as the ANCF edge
+    does (way out below way in at every depth with the deficits, above the ANCF way out by
+    more than 1.5 N somewhere without)."""
+    dmax = 5.5
+    fin, fout = _edge_cycle(35.0, 50e3, dmax, DEPTHS_MM)
+    _, rout = reduced_edge_cycle(35.0, 50e3, dmax, DEPTHS_MM, model=_model(hysteresis="ancf_return"))
+    _, rout0 = reduced_edge_cycle(35.0, 50e3, dmax, DEPTHS_MM, model=_model(hysteresis="none"))
+    assert np.max(np.abs(np.array(rout) - fout)) < 1.0, (rout, fout)
+    assert np.max(np.array(rout0) - fout) > 1.5, (rout0, fout)
+
+
+def test_validation_sealed_edge_against_the_ancf_lip_off_the_grid():
+    """30 deg and 50 kPa lie between the table's angles and vacuum levels: the reduced edge lets
+    go within 0.3 mm (six ANCF pull steps) of the ANCF edge, where the free-reach law is further off."""
+    h_full, _ = sealed_edge_pull(30.0, 50e3)
+    h_red, _ = reduced_sealed_edge_pull(30.0, 50e3, model=_model(sealed_edge="ancf_pull"))
+    h_free, _ = reduced_sealed_edge_pull(30.0, 50e3)
+    assert abs(h_red - h_full) < 0.3e-3, (h_red, h_full)
+    assert abs(h_red - h_full) < abs(h_free - h_full), (h_red, h_free, h_full)
+
+
+@pytest.mark.parametrize("patch, field", [
+    ({"return_force_deficit_N": [0.1, 0.2]}, "return_force_deficit_N"),
+    ({"return_stick_m": -1.0}, "return_stick_m"),
+    ({"sealed_open_height_m": [[0.003]]}, "sealed_edge_angle_rad"),
+])
+def test_bad_lip_table_is_one_clear_line(tmp_path, patch, field):
+    from cupmech.design.loader import data_dir
+    from cupmech.model.cup import _lip_table_cached
+
+    src = (data_dir() / "reduced_lip_table.toml").read_text().splitlines()
+    keys = set(patch)
+    lines = [ln for ln in src if ln.split("=")[0].strip() not in keys]
+    for k, v in patch.items():
+        lines.append(f"{k} = {v!r}".replace("'", '"'))
+    p = tmp_path / "table.toml"
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(CupmechInputError) as e:
+        _lip_table_cached(str(p), p.stat().st_mtime)
+    msg = str(e.value)
+    assert "\n" not in msg and field in msg

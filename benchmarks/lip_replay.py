@@ -15,7 +15,10 @@ driven along each recorded trajectory with the recorded vacuum, and compared ste
   edge (the one with the larger full force) and the high edge, by tilt band;
 * the seal: steps where the full cup is sealed and the replayed one is not, and each first
   opening after a seal, reduced against full (earlier / later by more than 1 ms, or only one
-  of them opens).
+  of them opens);
+* the chamber: the replayed reduced chamber volume over the full model's (ANCF lips plus the
+  trigger cup) while both are sealed, and each one's growth since the seal closed (a shut
+  chamber's passive vacuum follows ``p V = const``).
 
 The replay carries the reduced lip's own state (friction anchors, return branch, swing), so an
 early opening is one that the reduced lip makes on the full model's motion -- not a
@@ -47,7 +50,7 @@ sys.path.insert(0, str(HERE))
 
 #: recorded per cup (history keys ``<cup>:<key>``)
 _KEYS = ("cx", "cy", "tilt", "gauge", "sealed", "lip_fn_pos", "lip_fx_pos", "lip_m0_pos", "lip_fn_neg",
-         "lip_fx_neg", "lip_m0_neg")
+         "lip_fx_neg", "lip_m0_neg", "volume")
 
 
 def _points(sources, select: str, extra: int, seed: int):
@@ -123,14 +126,16 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
         _cache[key] = _reduced_lips(p["gripper"], overrides)
     c, (mu, kt, ct, rough) = _cache[key]
     t = z["t"]
-    out = {"samples": [], "edges": [], "openings": [], "seal_steps": 0, "seal_mismatch": 0}
+    out = {"samples": [], "edges": [], "openings": [], "volumes": [], "seal_steps": 0, "seal_mismatch": 0}
     for cup in z["cups"]:
         B = z[f"c_{cup}"]
         cx, cy, tl, gauge, sealed = B[:, 0], B[:, 1], B[:, 2], B[:, 3], B[:, 4] > 0.5
         fn_p, fx_p, m0_p, fn_m, fx_m, m0_m = (B[:, i] for i in range(5, 11))
+        vol = B[:, 11]
         if max(fn_p.max(), fn_m.max()) < 1.0:
             continue
         st = CupState(c.open_volume())
+        v_seal = None
         was_f = was_r = False
         open_f = open_r = None
         for i in range(1, len(t)):
@@ -147,6 +152,12 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
             m_full = (m0_p[i] + m0_m[i]) - cx[i] * (fn_p[i] + fn_m[i]) + cy[i] * (fx_p[i] + fx_m[i])
             f_full = fn_p[i] + fn_m[i]
             on_f = bool(sealed[i]) and dp > 5e3
+            if on_f and st.sealed and vol[i] > 0.0:
+                if v_seal is None:
+                    v_seal = (st.volume, vol[i])
+                out["volumes"].append((st.volume / vol[i], (st.volume / v_seal[0]) / (vol[i] / v_seal[1])))
+            elif not sealed[i]:
+                v_seal = None
             if on_f:
                 out["seal_steps"] += 1
                 out["seal_mismatch"] += int(not st.sealed)
@@ -202,6 +213,10 @@ def summarize(results) -> dict:
                           "high": {"force_full": float(np.median(r[:, 5])), "force_reduced": float(np.median(r[:, 7])),
                                    "arm_full_mm": float(1e3 * np.median(r[:, 6])), "arm_reduced_mm": float(1e3 * np.median(r[:, 8]))}})
     out["edges_by_tilt"] = bands
+    V = np.array([x for r in results for x in r["volumes"]]) if any(r["volumes"] for r in results) else np.zeros((0, 2))
+    if len(V):
+        q = lambda a: [float(np.percentile(a, x)) for x in (10, 50, 90)]      # noqa: E731
+        out["chamber"] = {"volume_ratio_p10_50_90": q(V[:, 0]), "growth_ratio_p10_50_90": q(V[:, 1]), "n": int(len(V))}
     return out
 
 
@@ -219,6 +234,10 @@ def _text(s: dict, label: str) -> str:
         lines.append(f"- lip normal force: error mean {f['err_mean']:+.2f} N, rms {f['err_rms']:.2f} N (full mean {f['full_mean']:.1f} N)")
         lines.append(f"- lip moment about the mouth centre: error mean {m['err_mean']:+.1f} N mm, rms {m['err_rms']:.1f} N mm "
                      f"(full |M| mean {m['full_abs_mean']:.1f}); median ratio reduced/full {m['ratio_median']:.2f}")
+    if "chamber" in s:
+        v, g = s["chamber"]["volume_ratio_p10_50_90"], s["chamber"]["growth_ratio_p10_50_90"]
+        lines.append(f"- chamber while both sealed: volume reduced/full {v[1]:.2f} (10-90 %: {v[0]:.2f}-{v[2]:.2f}); "
+                     f"growth since the seal closed, reduced/full {g[1]:.2f} ({g[0]:.2f}-{g[2]:.2f})")
     for b in s["edges_by_tilt"]:
         lo, hi = b["low"], b["high"]
         lines.append(f"- tilt {b['tilt_deg'][0]}-{b['tilt_deg'][1]} deg ({b['n']} steps): low edge {lo['force_reduced']:.2f} / "

@@ -103,3 +103,23 @@ def test_import_is_light():
                         "bad=[m for m in ('exudyn','matplotlib','dask','distributed','trimesh') if m in sys.modules]; "
                         "print(bad); sys.exit(1 if bad else 0)"], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout
+
+
+def test_design_file_edited_between_loads_is_read_again(tmp_path):
+    """Design files are parsed once per version (a sweep loads the same files for every point):
+    an edit, even within the same second, is seen on the next load, and a caller changing a
+    loaded table does not change the next load."""
+    from cupmech.design.loader import _read_toml
+
+    src = geometry_dir() / "ss_cup.toml"
+    p = tmp_path / "ss_cup.toml"
+    shutil.copy(src, p)
+    c0 = load_design(p)
+    text = p.read_text()
+    old = c0.dimensions.t1
+    p.write_text(text.replace("t1 = { value = 1.0,", "t1 = { value = 1.25,", 1))
+    c1 = load_design(p)
+    assert "t1 = { value = 1.0," in text and c1.dimensions.t1 == pytest.approx(old * 1.25)
+    raw = _read_toml(p)
+    raw["dimensions"].clear()
+    assert _read_toml(p)["dimensions"]

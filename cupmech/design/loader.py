@@ -13,6 +13,7 @@ provenance records ``source = "calibration"``.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import tomllib
@@ -59,8 +60,26 @@ def resolve_design_path(path: str | os.PathLike | None, default: str) -> Path:
 
 
 def _read_toml(path: Path) -> dict:
+    """The parsed TOML file ``path`` (a fresh copy: callers may change it). Parsed once per file
+    version (path, modification time, size): a sweep loads the same design files for every
+    point, and parsing them was ~5 ms of a ~60 ms reduced impact."""
     if not path.is_file():
         raise CupmechInputError(f"{path}: file not found")
+    st = path.stat()
+    return _fresh(_parse_toml(str(path), st.st_mtime_ns, st.st_size))
+
+
+def _fresh(x):
+    """A copy of parsed TOML (tables and arrays copied, the immutable leaves shared)."""
+    if isinstance(x, dict):
+        return {k: _fresh(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_fresh(v) for v in x]
+    return x
+
+
+@functools.lru_cache(maxsize=128)
+def _parse_toml(path: str, mtime_ns: int, size: int) -> dict:
     try:
         with open(path, "rb") as fh:
             return tomllib.load(fh)

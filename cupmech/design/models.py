@@ -320,9 +320,6 @@ class ModelReducedLip(_Section):
     #: "ancf_pull" = the ANCF lip edge pulled off (lip table sealed_*), "free_reach" = the free
     #: lip's reach under the vacuum (geometry/model.toml)
     sealed_edge: Literal["ancf_pull", "free_reach"] = "free_reach"
-    #: the vacuum share of a lip edge by the angle at which its lip meets the surface: "ancf" =
-    #: lip table pressure_length_by_angle_m, "aligned" = the aligned cup's pressure_length_m
-    pressure_by_angle: Literal["ancf", "aligned"] = "aligned"
 
 
 class ModelParams(_Design):

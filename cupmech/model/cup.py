@@ -200,8 +200,6 @@ class CupConstants:
     se_dp: tuple = ()
     se_open: tuple = ()
     se_shape: tuple = ()
-    tab_la: tuple = ()
-    tab_lr: tuple = ()
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -287,10 +285,6 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         sa, sd, so, sf = lip_sealed_edge(rl.table)
         if sa:
             consts = replace(consts, se_angle=sa, se_dp=sd, se_open=so, se_shape=sf)
-    if rl.law == "ancf_table" and rl.pressure_by_angle == "ancf":
-        la, lr = lip_pressure_by_angle(rl.table)
-        if la:
-            consts = replace(consts, tab_la=la, tab_lr=lr)
     if rl.law == "ancf_table" and rl.force_by_angle == "ancf":
         ba, nb = lip_force_by_angle(rl.table)
         if ba:
@@ -423,19 +417,7 @@ def _lip_table_cached(path: str, mtime: float):
             raise CupmechInputError(f"{path}: sealed_edge_angle_rad and sealed_edge_dp_Pa need 2 .. len(depth_m) increasing "
                                     "values, sealed_open_height_m one row of heights > 0 per angle over the vacuum levels, "
                                     "sealed_force_shape one row of len(depth_m) values in [0, 1] per angle and vacuum")
-    # optional: the pressure length by lip angle (uniform angles, one row per angle over depth_m)
-    try:
-        la = tuple(float(x) for x in raw.get("pressure_length_angle_rad", ()))
-        lr = tuple(tuple(float(x) for x in row) for row in raw.get("pressure_length_by_angle_m", ()))
-    except (TypeError, ValueError):
-        raise CupmechInputError(f"{path}: pressure_length_angle_rad and pressure_length_by_angle_m must be numeric") from None
-    if la or lr:
-        steps = [b - a for a, b in zip(la, la[1:])]
-        if (len(la) < 2 or len(lr) != len(la) or any(len(r) != len(d) or any(x < 0.0 for x in r) for r in lr)
-                or any(x <= 0.0 or abs(x - steps[0]) > 1e-4 * steps[0] for x in steps)):
-            raise CupmechInputError(f"{path}: pressure_length_angle_rad needs >= 2 increasing, evenly spaced angles and "
-                                    "pressure_length_by_angle_m one row of len(depth_m) lengths >= 0 per angle")
-    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf), (la, lr)
+    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf)
 
 
 def lip_force_by_angle(name: str = "reduced_lip_table.toml"):
@@ -457,13 +439,6 @@ def lip_sealed_edge(name: str = "reduced_lip_table.toml"):
     [1] (rows per angle and vacuum))`` of the reduced lip table's sealed-edge law (all empty
     when the table has none): :func:`cupmech.model.lipfit.sealed_edge_from_full`."""
     return _lip_table_file(name)[9]
-
-
-def lip_pressure_by_angle(name: str = "reduced_lip_table.toml"):
-    """``(angles [rad], pressure lengths [m] (one tuple per angle, over the depths))`` of the
-    reduced lip table (both empty when it has none):
-    :func:`cupmech.model.lipfit.pressure_length_by_angle`."""
-    return _lip_table_file(name)[10]
 
 
 def lip_swing(name: str = "reduced_lip_table.toml"):
@@ -526,8 +501,7 @@ _C_NB, _C_B0, _C_DB = 42, 43, 44
 _C_P_CENTRE = 45
 _C_RET_ROW, _C_RET_STICK = 46, 47
 _C_SE_ROW, _C_SE_NA, _C_SE_ND, _C_SE_HMAX = 48, 49, 50, 51
-_C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 52, 53, 54, 55
-_N_C = 56
+_N_C = 52
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -592,12 +566,6 @@ def pack_constants(c: CupConstants):
         # two more rows of tab_d: the return branch's force and pressure length deficits
         v[_C_RET_ROW], v[_C_RET_STICK] = float(td.shape[0]), c.ret_stick
         td = np.vstack([td, np.array([c.tab_rn, c.tab_rl], dtype=np.float64)])
-    if c.tab_la:
-        # rows of tab_d from _C_LB_ROW: the pressure length [m] over the depths at the lip
-        # angles b0 + i db
-        v[_C_LB_ROW], v[_C_LB_N], v[_C_LB_B0] = float(td.shape[0]), float(len(c.tab_la)), c.tab_la[0]
-        v[_C_LB_DB] = (c.tab_la[-1] - c.tab_la[0]) / (len(c.tab_la) - 1)
-        td = np.vstack([td, np.array(c.tab_lr, dtype=np.float64)])
     if c.se_angle:
         # rows of tab_d from _C_SE_ROW: the angles, the vacuum levels (padded), the opening
         # heights per angle (over the vacuum levels, padded), the force shapes per angle and vacuum
@@ -901,25 +869,6 @@ def _return_share(cst, s, k, pen_d):
     s[S_RET_D0 + k] = pen_d
     s[S_RET_ON0 + k] = 1.0
     return s[iz]
-
-
-@njit
-def _pressure_length(cst, tab_d, ey, d):
-    """Pressure length [m] of a lip edge at the penetration ``d`` [m] of its rest face whose lip
-    meets the surface at ``beta = asin(-ey)``: the lip table's rows by angle, linear between the
-    angles and clamped at their ends; the aligned cup's ``pressure_length_m`` without them."""
-    nb = int(cst[_C_LB_N])
-    if nb == 0:
-        return _interp(tab_d[0], tab_d[2], d)
-    r0 = int(cst[_C_LB_ROW])
-    x = (math.asin(min(max(-ey, -1.0), 1.0)) - cst[_C_LB_B0]) / cst[_C_LB_DB]
-    if x <= 0.0:
-        return _interp(tab_d[0], tab_d[r0], d)
-    if x >= nb - 1:
-        return _interp(tab_d[0], tab_d[r0 + nb - 1], d)
-    i = int(x)
-    f = x - i
-    return (1.0 - f) * _interp(tab_d[0], tab_d[r0 + i], d) + f * _interp(tab_d[0], tab_d[r0 + i + 1], d)
 
 
 @njit
@@ -1285,7 +1234,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 z = _return_share(cst, s, k, pen_d)
                 rr = int(cst[_C_RET_ROW])
                 if pen_d >= 0.0:
-                    l_p = _pressure_length(cst, tab_d, ey, pen_d)
+                    l_p = _interp(tab_d[0], tab_d[2], pen_d)
                     n_el = _edge_force(cst, tab_d, ey, pen_d)
                     if z > 0.0:
                         l_p -= z * max(_interp(tab_d[0], tab_d[rr + 1], pen_d), 0.0)
@@ -1297,7 +1246,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                     n_p = dp * w_p * l_p
                     n0 = n_el + n_p
                 else:
-                    l_p = _pressure_length(cst, tab_d, ey, 0.0)
+                    l_p = tab_d[2, 0]
                     if z > 0.0:
                         l_p -= z * tab_d[rr + 1, 0]
                         if l_p < 0.0:

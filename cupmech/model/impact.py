@@ -85,14 +85,14 @@ def hold_check(adhesion: float, mu: float, weight: float, phi_s: float) -> bool:
 
 #: per-cup time histories of a recorded impact (``record=True``): the cup's chamber gauge
 #: pressure [Pa], trigger gap [m], seal, normal force [N], trigger force [N], edge gaps [m],
-#: tilt [rad]; the mouth centre in the surface frame [m]; and, for the full model, its ANCF lips'
+#: tilt [rad], the chamber volume the pneumatics sees [m^3]; the mouth centre in the surface frame [m]; and, for the full model, its ANCF lips'
 #: contact per side (+, -): normal force [N], x-force [N] and moment about the surface frame's
 #: origin [N m] (zero in the reduced model) -- what ``benchmarks/lip_replay.py`` replays the
 #: reduced lips along
 _CUP_HISTORY_ROW = (("cx", _cup.S_CX), ("cy", _cup.S_CY),
                     ("lip_fn_pos", _cup.S_EXT_FN0), ("lip_fx_pos", _cup.S_EXT_FX0), ("lip_m0_pos", _cup.S_EXT_M0),
                     ("lip_fn_neg", _cup.S_EXT_FN1), ("lip_fx_neg", _cup.S_EXT_FX1), ("lip_m0_neg", _cup.S_EXT_M1))
-_CUP_HISTORY = ("gauge", "delta", "sealed", "force", "trigger_force", "gap_pos", "gap_neg", "tilt") + tuple(
+_CUP_HISTORY = ("gauge", "delta", "sealed", "force", "trigger_force", "gap_pos", "gap_neg", "tilt", "volume") + tuple(
     k for k, _ in _CUP_HISTORY_ROW)
 
 
@@ -585,7 +585,7 @@ class ImpactModel:
         hst["omega"].append(a.om)
         hst["normal_force"].append(fn_tot)
         hst["plenum_gauge"].append(self.pneu.line_gauge())
-        for cu, gp in zip(self.cups, gauge):
+        for j, (cu, gp) in enumerate(zip(self.cups, gauge)):
             st = cu.state
             hst[f"{cu.name}:gauge"].append(gp)
             hst[f"{cu.name}:delta"].append(st.delta)
@@ -595,6 +595,7 @@ class ImpactModel:
             hst[f"{cu.name}:gap_pos"].append(st.gap_edge[0])
             hst[f"{cu.name}:gap_neg"].append(st.gap_edge[1])
             hst[f"{cu.name}:tilt"].append(st.tilt)
+            hst[f"{cu.name}:volume"].append(float(self._vols[j]))
             row = st.s
             for k, i in _CUP_HISTORY_ROW:
                 hst[f"{cu.name}:{k}"].append(float(row[i]))

@@ -434,40 +434,6 @@ def sealed_edge_from_full(lip_elements: int = 4, angles_deg=SEALED_ANGLES_DEG, d
             "sealed_open_height_m": ho, "sealed_force_shape": shape}
 
 
-#: lip angles [deg] of the pressure-length-by-angle table: the force-by-angle table's up to
-#: 55 deg (pressed under the vacuum, a steeper lip folds: at 65 deg the vacuum share falls
-#: between 20 and 40 kPa, at 75 deg and 60 kPa the solver stops)
-PRESSURE_ANGLES_DEG = tuple(b for b in TABLE_EDGE_ANGLES_DEG if b <= 55.0)
-
-
-def pressure_length_by_angle(force_by_angle, lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM[1:], dps=TABLE_DP,
-                             angles_deg=PRESSURE_ANGLES_DEG) -> list:
-    """Pressure length [m] of a lip edge by the angle at which its lip meets the surface: per
-    angle of ``angles_deg`` (the first rows of the force-by-angle table) the least-squares ``l(d)`` with which the edge pressed under the
-    vacuum (:func:`full_edge_response` with ``dp``) carries ``dp w l`` more than without
-    (``force_by_angle``: its rows without vacuum, 0 at depth 0 first), over ``dps``, as
-    :func:`lip_table_from_full` does for the aligned cup; depth 0 extrapolates the first two
-    points. One row per angle over ``[0] + depths_mm``."""
-    from cupmech.model.lip import lip_section
-
-    cup, _, _ = _designs()
-    w = lip_section(cup).width
-    d = [float(x) for x in depths_mm if x > 0.0]
-    rows = []
-    for b, n0 in zip(angles_deg, force_by_angle):
-        num = [0.0] * len(d)
-        den = 0.0
-        for dp in dps:
-            f = full_edge_response(b, d, dp=dp, lip_elements=lip_elements)
-            for i in range(len(d)):
-                num[i] += dp * w * (f[i] - n0[i + 1])
-            den += (dp * w) ** 2
-        ell = [max(x / den, 0.0) for x in num]
-        l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
-        rows.append([l0] + ell)
-    return rows
-
-
 def _reduced_edge_pose(beta_deg: float, model=None):
     """The reduced cup (lips only) tilted so that the lip of its edge 0 meets the surface at
     ``beta_deg`` (35: aligned): ``(constants, state, ev, h0)`` with ``ev(h, vh, dt)`` evaluating
@@ -566,10 +532,9 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     vr = vacuum_volume_from_full(lip_elements, [0.0] + d, rdp)
     sw = swing_from_full(lip_elements)
     fb = [[0.0] + full_edge_response(b, d, lip_elements=lip_elements) for b in TABLE_EDGE_ANGLES_DEG]
-    lb = pressure_length_by_angle(fb, lip_elements, d, dps)
     ret = return_branch_from_full(lip_elements, [0.0] + d, dps)
     sealed = sealed_edge_from_full(lip_elements)
-    return {"pressure_length_angle_rad": [math.radians(b) for b in PRESSURE_ANGLES_DEG], "pressure_length_by_angle_m": lb, "sealed": sealed, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+    return { "sealed": sealed, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
             "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
@@ -950,13 +915,6 @@ def write_table(tab: dict, path) -> None:
                   f"return_force_deficit_N = {arr(ret['return_force_deficit_N'])}",
                   f"return_pressure_length_deficit_m = {arr(ret['return_pressure_length_deficit_m'])}",
                   f"return_stick_m = {ret['return_stick_m']:.6g}"]
-    if tab.get("pressure_length_by_angle_m"):
-        lines += ["# pressure length by the angle at which the lip meets the surface (model.reduced_lip.pressure_by_angle;",
-                  "# pressure_length_by_angle): one lip side pressed under the vacuum at each edge_angle_rad, least squares over",
-                  f"# dp = {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa against force_by_angle_N; one row per angle (up to 55 deg: steeper",
-                  "# lips fold under the vacuum), one column per depth_m",
-                  "pressure_length_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["pressure_length_angle_rad"]) + "]",
-                  "pressure_length_by_angle_m = [" + ", ".join(arr(r) for r in tab["pressure_length_by_angle_m"]) + "]"]
     se = tab.get("sealed")
     if se:
         lines += ["# sealed lip edge pulled off (model.reduced_lip.sealed_edge = \"ancf_pull\"; sealed_edge_from_full): one lip side",

@@ -1,14 +1,17 @@
-"""A lip edge released and a sealed edge pulled off: the reduced lip's return branch
-(``model.reduced_lip.hysteresis = "ancf_return"``) and sealed-edge law
-(``model.reduced_lip.sealed_edge = "ancf_pull"``) against their tables and the ANCF lip.
+"""A lip edge released, a sealed edge pulled off, and the vacuum share of an edge sealed first:
+the reduced lip's return branch (``model.reduced_lip.hysteresis = "ancf_return"``), sealed-edge
+law (``model.reduced_lip.sealed_edge = "ancf_pull"``) and seal-first vacuum share by lip angle
+(``model.reduced_lip.pressure_share = "seal_first"``) against their tables and the ANCF lip.
 
 * ``test_closed_form_*``: pressed only, the return branch changes nothing; released by ``u``
   the edge force is the loading table's less ``(1 - exp(-u / u_s))`` times the tabulated
   deficits, exactly; the sealed edge lets go at the tabulated opening height (at the table's
   angles and vacuum levels, to one pull step) and carries the tabulated force shape;
+  an edge pressed under the vacuum carries ``dp w l(d, beta)`` of the seal-first table more
+  than without;
 * ``test_validation_*``: off the tables' grids (50 kPa, 30 deg), against the ANCF lip edge in
   the same experiments (:func:`cupmech.model.lipfit._edge_cycle`,
-  :func:`cupmech.model.lipfit.sealed_edge_pull`);
+  :func:`cupmech.model.lipfit.sealed_edge_pull`, :func:`cupmech.model.lipfit._seal_first_share`);
 * ``test_bad_*``: a malformed table gets one clear line.
 """
 
@@ -22,8 +25,9 @@ import pytest
 import cupmech
 from cupmech.design.overrides import override
 from cupmech.errors import CupmechInputError
-from cupmech.model.cup import lip_return_branch, lip_sealed_edge, lip_table
-from cupmech.model.lipfit import (_edge_cycle, reduced_edge_cycle, reduced_sealed_edge_pull, sealed_edge_pull)
+from cupmech.model.cup import lip_return_branch, lip_seal_first_share, lip_sealed_edge, lip_table
+from cupmech.model.lipfit import (_edge_cycle, _seal_first_share, reduced_edge_cycle, reduced_sealed_edge_pull,
+                                   sealed_edge_pull)
 
 DEPTHS_MM = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
 
@@ -103,10 +107,41 @@ def test_validation_sealed_edge_against_the_ancf_lip_off_the_grid():
     assert abs(h_red - h_full) < abs(h_free - h_full), (h_red, h_free, h_full)
 
 
+@pytest.mark.parametrize("beta_deg", [25.0, 35.0, 45.0])
+def test_closed_form_seal_first_share_is_the_tabulated_pressure_length(beta_deg):
+    ang, rows = lip_seal_first_share()
+    i = [round(math.degrees(a), 6) for a in ang].index(beta_deg)
+    depth = np.asarray(lip_table()[0])
+    m = _model(pressure_share="seal_first")
+    w = cupmech.model.cup.cup_constants(cupmech.load_cup(), m).w_p
+    dp = 40e3
+    with_dp, _ = reduced_edge_cycle(beta_deg, dp, 5.0, DEPTHS_MM, model=m)
+    without, _ = reduced_edge_cycle(beta_deg, 0.0, 5.0, DEPTHS_MM, model=m)
+    for d, a, b in zip(DEPTHS_MM, with_dp, without):
+        assert a - b == pytest.approx(dp * w * float(np.interp(1e-3 * d, depth, rows[i])), rel=1e-9), d
+
+
+@pytest.mark.parametrize("beta_deg, depth_mm", [(30.0, 2.0), (20.0, 1.0), (50.0, 3.0)])
+def test_validation_seal_first_share_against_the_ancf_lip_off_the_grid(beta_deg, depth_mm):
+    """An edge sealed at ``depth_mm`` (between the table's depths for 30 deg; angles between its
+    rows), then put under 50 kPa (between the fitted levels): the reduced edge's vacuum share is
+    within 10 % of the ANCF edge's (9.1 / 9.3, 9.4 / 9.5, 7.4 / 7.1 N), where the aligned
+    cup's table is off by 15-75 % (10.7, 7.5, 12.5 N)."""
+    f0, fs = _seal_first_share(beta_deg, depth_mm, (50e3,))
+    m = _model(pressure_share="seal_first")
+    a, _ = reduced_edge_cycle(beta_deg, 50e3, depth_mm, [depth_mm], model=m)
+    b, _ = reduced_edge_cycle(beta_deg, 0.0, depth_mm, [depth_mm], model=m)
+    al, _ = reduced_edge_cycle(beta_deg, 50e3, depth_mm, [depth_mm])
+    full, red, aligned = fs[0] - f0, a[0] - b[0], al[0] - b[0]
+    assert abs(red - full) < 0.10 * full, (red, full)
+    assert abs(aligned - full) > abs(red - full), (aligned, red, full)
+
+
 @pytest.mark.parametrize("patch, field", [
     ({"return_force_deficit_N": [0.1, 0.2]}, "return_force_deficit_N"),
     ({"return_stick_m": -1.0}, "return_stick_m"),
     ({"sealed_open_height_m": [[0.003]]}, "sealed_edge_angle_rad"),
+    ({"seal_first_angle_rad": [0.1, 0.3, 0.4]}, "seal_first_angle_rad"),
 ])
 def test_bad_lip_table_is_one_clear_line(tmp_path, patch, field):
     from cupmech.design.loader import data_dir

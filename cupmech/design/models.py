@@ -320,6 +320,10 @@ class ModelReducedLip(_Section):
     #: "ancf_pull" = the ANCF lip edge pulled off (lip table sealed_*), "free_reach" = the free
     #: lip's reach under the vacuum (geometry/model.toml)
     sealed_edge: Literal["ancf_pull", "free_reach"] = "free_reach"
+    #: the vacuum share of a lip edge: "aligned" = the aligned cup's pressure_length_m (the vacuum
+    #: on while pressed), "seal_first" = sealed first, then the vacuum, by the lip's angle to the
+    #: surface (lip table seal_first_*; geometry/model.toml)
+    pressure_share: Literal["aligned", "seal_first"] = "aligned"
 
 
 class ModelParams(_Design):

@@ -200,6 +200,8 @@ class CupConstants:
     se_dp: tuple = ()
     se_open: tuple = ()
     se_shape: tuple = ()
+    tab_la: tuple = ()
+    tab_lr: tuple = ()
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -285,6 +287,10 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         sa, sd, so, sf = lip_sealed_edge(rl.table)
         if sa:
             consts = replace(consts, se_angle=sa, se_dp=sd, se_open=so, se_shape=sf)
+    if rl.law == "ancf_table" and rl.pressure_share == "seal_first":
+        la, lr = lip_seal_first_share(rl.table)
+        if la:
+            consts = replace(consts, tab_la=la, tab_lr=lr)
     if rl.law == "ancf_table" and rl.force_by_angle == "ancf":
         ba, nb = lip_force_by_angle(rl.table)
         if ba:
@@ -374,19 +380,9 @@ def _lip_table_cached(path: str, mtime: float):
                                     "swing_compliance_s2 a 2 x 2 array with a positive diagonal")
         sw = (w, z, cm)
     # optional: the edge force over the depths at several lip angles to the surface [rad]
-    # (uniform), one row per angle
-    try:
-        ba = tuple(float(x) for x in raw.get("edge_angle_rad", ()))
-        nb = tuple(tuple(float(x) for x in row) for row in raw.get("force_by_angle_N", ()))
-    except (TypeError, ValueError):
-        raise CupmechInputError(f"{path}: edge_angle_rad and force_by_angle_N must be numeric arrays") from None
-    if ba or nb:
-        steps = [b - a for a, b in zip(ba, ba[1:])]
-        if (len(ba) < 2 or len(nb) != len(ba) or any(len(row) != len(d) for row in nb)
-                or any(x <= 0.0 or abs(x - steps[0]) > 1e-4 * steps[0] for x in steps)
-                or any(x < 0.0 for row in nb for x in row) or any(row[0] != 0.0 for row in nb)):
-            raise CupmechInputError(f"{path}: edge_angle_rad needs >= 2 increasing, evenly spaced angles and "
-                                    "force_by_angle_N one row of len(depth_m) forces >= 0 (0 at depth 0) per angle")
+    # (uniform), one row per angle, 0 at depth 0
+    ba, nb = _angle_rows(raw, path, "edge_angle_rad", "force_by_angle_N", len(d), "forces >= 0 (0 at depth 0)",
+                         zero_first=True)
     # optional: the return branch of a released edge (deficits against the loading table over
     # depth_m, and the release over which the branch is reached)
     try:
@@ -417,7 +413,31 @@ def _lip_table_cached(path: str, mtime: float):
             raise CupmechInputError(f"{path}: sealed_edge_angle_rad and sealed_edge_dp_Pa need 2 .. len(depth_m) increasing "
                                     "values, sealed_open_height_m one row of heights > 0 per angle over the vacuum levels, "
                                     "sealed_force_shape one row of len(depth_m) values in [0, 1] per angle and vacuum")
-    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf)
+    # optional: the seal-first pressure length by lip angle (uniform angles, one row per angle
+    # over depth_m)
+    la, lr = _angle_rows(raw, path, "seal_first_angle_rad", "seal_first_pressure_length_m", len(d), "lengths >= 0")
+    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf), (la, lr)
+
+
+def _angle_rows(raw, path, angle_key: str, rows_key: str, n: int, what: str, zero_first: bool = False):
+    """``(angles, rows)`` of an optional lip-table block: >= 2 increasing, evenly spaced angles
+    [rad] and one row of ``n`` values >= 0 per angle (with ``zero_first`` 0 at depth 0); both
+    empty when the table has neither."""
+    from cupmech.errors import CupmechInputError
+
+    try:
+        ang = tuple(float(x) for x in raw.get(angle_key, ()))
+        rows = tuple(tuple(float(x) for x in row) for row in raw.get(rows_key, ()))
+    except (TypeError, ValueError):
+        raise CupmechInputError(f"{path}: {angle_key} and {rows_key} must be numeric arrays") from None
+    if ang or rows:
+        steps = [b - a for a, b in zip(ang, ang[1:])]
+        if (len(ang) < 2 or len(rows) != len(ang) or any(len(r) != n or any(x < 0.0 for x in r) for r in rows)
+                or any(x <= 0.0 or abs(x - steps[0]) > 1e-4 * steps[0] for x in steps)
+                or (zero_first and any(r[0] != 0.0 for r in rows))):
+            raise CupmechInputError(f"{path}: {angle_key} needs >= 2 increasing, evenly spaced angles and "
+                                    f"{rows_key} one row of len(depth_m) {what} per angle")
+    return ang, rows
 
 
 def lip_force_by_angle(name: str = "reduced_lip_table.toml"):
@@ -439,6 +459,13 @@ def lip_sealed_edge(name: str = "reduced_lip_table.toml"):
     [1] (rows per angle and vacuum))`` of the reduced lip table's sealed-edge law (all empty
     when the table has none): :func:`cupmech.model.lipfit.sealed_edge_from_full`."""
     return _lip_table_file(name)[9]
+
+
+def lip_seal_first_share(name: str = "reduced_lip_table.toml"):
+    """``(angles [rad], pressure lengths [m] (one tuple per angle, over the depths))`` of the
+    reduced lip table's seal-first vacuum share (both empty when it has none):
+    :func:`cupmech.model.lipfit.seal_first_pressure_length`."""
+    return _lip_table_file(name)[10]
 
 
 def lip_swing(name: str = "reduced_lip_table.toml"):
@@ -501,7 +528,8 @@ _C_NB, _C_B0, _C_DB = 42, 43, 44
 _C_P_CENTRE = 45
 _C_RET_ROW, _C_RET_STICK = 46, 47
 _C_SE_ROW, _C_SE_NA, _C_SE_ND, _C_SE_HMAX = 48, 49, 50, 51
-_N_C = 52
+_C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 52, 53, 54, 55
+_N_C = 56
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -566,6 +594,12 @@ def pack_constants(c: CupConstants):
         # two more rows of tab_d: the return branch's force and pressure length deficits
         v[_C_RET_ROW], v[_C_RET_STICK] = float(td.shape[0]), c.ret_stick
         td = np.vstack([td, np.array([c.tab_rn, c.tab_rl], dtype=np.float64)])
+    if c.tab_la:
+        # rows of tab_d from _C_LB_ROW: the pressure length [m] over the depths at the lip
+        # angles b0 + i db
+        v[_C_LB_ROW], v[_C_LB_N], v[_C_LB_B0] = float(td.shape[0]), float(len(c.tab_la)), c.tab_la[0]
+        v[_C_LB_DB] = (c.tab_la[-1] - c.tab_la[0]) / (len(c.tab_la) - 1)
+        td = np.vstack([td, np.array(c.tab_lr, dtype=np.float64)])
     if c.se_angle:
         # rows of tab_d from _C_SE_ROW: the angles, the vacuum levels (padded), the opening
         # heights per angle (over the vacuum levels, padded), the force shapes per angle and vacuum
@@ -872,6 +906,17 @@ def _return_share(cst, s, k, pen_d):
 
 
 @njit
+def _pressure_length(cst, tab_d, ey, d):
+    """Pressure length [m] of a lip edge at the penetration ``d`` [m] of its rest face whose lip
+    meets the surface at ``beta = asin(-ey)``: with the seal-first table its rows by angle
+    (:func:`_by_angle`); else the aligned cup's ``pressure_length_m``."""
+    nb = int(cst[_C_LB_N])
+    if nb == 0:
+        return _interp(tab_d[0], tab_d[2], d)
+    return _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey, d)
+
+
+@njit
 def _bracket(row, n, x):
     """``(i, f)``: ``x`` between ``row[i]`` and ``row[i + 1]`` of the increasing ``row[:n]``,
     ``f`` in [0, 1] (clamped at the ends)."""
@@ -959,23 +1004,30 @@ def _free_angle(cst, tab_d, tab_p, dp):
 
 
 @njit
+def _by_angle(tab_d, r0, nb, b0, db, ey, d):
+    """Rows ``r0 .. r0 + nb - 1`` of ``tab_d`` (a quantity over the depths at the lip angles
+    ``b0 + i db``) at the depth ``d`` [m] and the angle ``beta = asin(-ey)`` at which the lip
+    meets the surface: linear between the angles, clamped at their ends."""
+    x = (math.asin(min(max(-ey, -1.0), 1.0)) - b0) / db
+    if x <= 0.0:
+        return _interp(tab_d[0], tab_d[r0], d)
+    if x >= nb - 1:
+        return _interp(tab_d[0], tab_d[r0 + nb - 1], d)
+    i = int(x)
+    f = x - i
+    return (1.0 - f) * _interp(tab_d[0], tab_d[r0 + i], d) + f * _interp(tab_d[0], tab_d[r0 + i + 1], d)
+
+
+@njit
 def _edge_force(cst, tab_d, ey, d):
     """Static force [N] of a lip edge pressed by ``d`` [m] (rest face past the surface) whose
     lip's rest direction has the height component ``ey`` (< 0: towards the surface), i.e. meets
     the surface at the angle ``beta = asin(-ey)`` (35 deg for an aligned cup): the ANCF table at
-    that angle, linear between the tabulated angles and clamped at their ends; the aligned cup's
-    row without the angle table."""
+    that angle (:func:`_by_angle`); the aligned cup's row without the angle table."""
     nb = int(cst[_C_NB])
     if nb == 0:
         return _interp(tab_d[0], tab_d[1], d)
-    x = (math.asin(min(max(-ey, -1.0), 1.0)) - cst[_C_B0]) / cst[_C_DB]
-    if x <= 0.0:
-        return _interp(tab_d[0], tab_d[3], d)
-    if x >= nb - 1:
-        return _interp(tab_d[0], tab_d[2 + nb], d)
-    i = int(x)
-    f = x - i
-    return (1.0 - f) * _interp(tab_d[0], tab_d[3 + i], d) + f * _interp(tab_d[0], tab_d[4 + i], d)
+    return _by_angle(tab_d, 3, nb, cst[_C_B0], cst[_C_DB], ey, d)
 
 
 @njit
@@ -1234,7 +1286,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                 z = _return_share(cst, s, k, pen_d)
                 rr = int(cst[_C_RET_ROW])
                 if pen_d >= 0.0:
-                    l_p = _interp(tab_d[0], tab_d[2], pen_d)
+                    l_p = _pressure_length(cst, tab_d, ey, pen_d)
                     n_el = _edge_force(cst, tab_d, ey, pen_d)
                     if z > 0.0:
                         l_p -= z * max(_interp(tab_d[0], tab_d[rr + 1], pen_d), 0.0)
@@ -1246,7 +1298,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                     n_p = dp * w_p * l_p
                     n0 = n_el + n_p
                 else:
-                    l_p = tab_d[2, 0]
+                    l_p = _pressure_length(cst, tab_d, ey, 0.0)
                     if z > 0.0:
                         l_p -= z * tab_d[rr + 1, 0]
                         if l_p < 0.0:

@@ -504,6 +504,77 @@ def reduced_sealed_edge_pull(beta_deg: float, dp: float, *, depth_mm: float = 1.
     return h, rows
 
 
+#: lip angles [deg] of the seal-first pressure-length table (:func:`seal_first_pressure_length`;
+#: at 75 deg the lip folds under the vacuum and the solver stops short of the higher levels)
+SEAL_FIRST_ANGLES_DEG = (5.0, 15.0, 25.0, 35.0, 45.0, 55.0, 65.0)
+
+
+def _seal_first_share(beta_deg: float, depth_mm: float, dps=TABLE_DP, *, lip_elements: int = 4, speed: float = 0.02,
+                      ramp: float = 0.02):
+    """One ANCF lip side pressed without vacuum by a surface its lip meets at ``beta_deg`` to
+    ``depth_mm``, then the vacuum ramped through ``dps`` (``ramp`` s per 60 kPa): the edge's
+    normal force [N] before the vacuum and at each level (``nan`` from a level the solver did
+    not reach)."""
+    import numpy as np
+
+    from cupmech.model import _exu
+    from cupmech.model.lip import Plane, lip_section
+
+    cup, model, surface = _designs()
+    sec = lip_section(cup)
+    n = np.asarray(_plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle)))
+    lam = float(_lip_tips(cup)[0] @ n) - 0.5 * sec.thickness - 1e-4
+    t_press = (1e-3 * depth_mm + 1e-4) / speed
+    t_vac = t_press + 0.005
+    dp_max = max(dps)
+    t_ramp = ramp * dp_max / 60e3
+
+    def motion(t):
+        if t < t_press:
+            return (lam + speed * t) * n, n, speed * n
+        return (lam + speed * t_press) * n, n, 0.0 * n
+
+    sc, mbs = _exu.new_system()
+    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements, sides=(+1,))
+    ss = _press_settings(mbs, hs, model, lambda t: dp_max * min(max(t - t_vac, 0.0) / t_ramp, 1.0))
+    t = _solve_span(mbs, ss, model, 0.0, t_vac)
+    f0, out = float(hs[0].normal_force(mbs)), []
+    for dp in dps:
+        try:
+            t = _solve_span(mbs, ss, model, t, t_vac + t_ramp * dp / dp_max)
+        except Exception:       # the lip folds under the vacuum: no value from here on
+            out += [math.nan] * (len(dps) - len(out))
+            break
+        out.append(float(hs[0].normal_force(mbs)))
+    return f0, out
+
+
+def seal_first_pressure_length(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TABLE_DP,
+                               angles_deg=SEAL_FIRST_ANGLES_DEG) -> list:
+    """Pressure length [m] of a lip edge sealed first and then put under the vacuum -- the order
+    of a perch -- by the angle at which its lip meets the surface: per angle (rows) and depth
+    (columns) the least-squares ``l`` with which the edge carries ``dp w l`` more than before the
+    vacuum, over ``dps`` (levels the solver did not reach left out; depth 0 extrapolates the
+    first two depths). The aligned cup's ``pressure_length_m`` is measured the other way round
+    (the vacuum on while the surface presses) and is 20-25 % longer at 1-3 mm."""
+    from cupmech.model.lip import lip_section
+
+    cup, _, _ = _designs()
+    w = lip_section(cup).width
+    d = [float(x) for x in depths_mm if x > 0.0]
+    rows = []
+    for b in angles_deg:
+        ell = []
+        for dd in d:
+            f0, fs = _seal_first_share(b, dd, dps, lip_elements=lip_elements)
+            num = sum(dp * w * (f - f0) for dp, f in zip(dps, fs) if f == f)
+            den = sum((dp * w) ** 2 for dp, f in zip(dps, fs) if f == f)
+            ell.append(max(num / den, 0.0) if den > 0.0 else (ell[-1] if ell else 0.0))
+        l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
+        rows.append([l0] + ell)
+    return rows
+
+
 def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TABLE_DP):
     """The reduced lip's edge law from the ANCF lip of an aligned cup: the static edge force
     without vacuum ``force_N(depth)`` and the pressure length ``l(depth)`` [m] with which the
@@ -534,7 +605,8 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     fb = [[0.0] + full_edge_response(b, d, lip_elements=lip_elements) for b in TABLE_EDGE_ANGLES_DEG]
     ret = return_branch_from_full(lip_elements, [0.0] + d, dps)
     sealed = sealed_edge_from_full(lip_elements)
-    return { "sealed": sealed, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+    sf = seal_first_pressure_length(lip_elements, [0.0] + d, dps)
+    return {"seal_first_angle_rad": [math.radians(b) for b in SEAL_FIRST_ANGLES_DEG], "seal_first_pressure_length_m": sf, "sealed": sealed, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
             "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
@@ -915,6 +987,13 @@ def write_table(tab: dict, path) -> None:
                   f"return_force_deficit_N = {arr(ret['return_force_deficit_N'])}",
                   f"return_pressure_length_deficit_m = {arr(ret['return_pressure_length_deficit_m'])}",
                   f"return_stick_m = {ret['return_stick_m']:.6g}"]
+    if tab.get("seal_first_pressure_length_m"):
+        lines += ["# pressure length of an edge sealed first, then put under the vacuum (the order of a perch), by the angle",
+                  "# at which its lip meets the surface (model.reduced_lip.pressure_share = \"seal_first\";",
+                  "# seal_first_pressure_length): one lip side pressed to depth_m without vacuum, then the vacuum ramped through",
+                  f"# {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa, least squares; one row per angle, one column per depth_m",
+                  "seal_first_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["seal_first_angle_rad"]) + "]",
+                  "seal_first_pressure_length_m = [" + ", ".join(arr(r) for r in tab["seal_first_pressure_length_m"]) + "]"]
     se = tab.get("sealed")
     if se:
         lines += ["# sealed lip edge pulled off (model.reduced_lip.sealed_edge = \"ancf_pull\"; sealed_edge_from_full): one lip side",

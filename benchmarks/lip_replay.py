@@ -18,7 +18,10 @@ driven along each recorded trajectory with the recorded vacuum, and compared ste
   of them opens);
 * the chamber: the replayed reduced chamber volume over the full model's (ANCF lips plus the
   trigger cup) while both are sealed, and each one's growth since the seal closed (a shut
-  chamber's passive vacuum follows ``p V = const``).
+  chamber's passive vacuum follows ``p V = const``); beside it the same with the reduced
+  volume times the ANCF lips' static collapse under the vacuum (lip table ``volume_ratio`` at
+  the cup's compression and the recorded vacuum, the ratio ``chamber_volume = "vacuum_table"``
+  applies to the cone).
 
 The replay carries the reduced lip's own state (friction anchors, return branch, swing), so an
 early opening is one that the reduced lip makes on the full model's motion -- not a
@@ -117,7 +120,7 @@ def _reduced_lips(gripper: str, overrides):
 def replay(path: str, overrides=None, _cache={}) -> dict:
     """Replay every cup of one recorded impact; returns the comparison samples and openings."""
     from cupmech.model import cup as C
-    from cupmech.model.cup import CupState, evaluate_cup
+    from cupmech.model.cup import CupState, evaluate_cup, lip_table
 
     z = np.load(path)
     p = json.loads(str(z["point"]))
@@ -126,6 +129,8 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
         _cache[key] = _reduced_lips(p["gripper"], overrides)
     c, (mu, kt, ct, rough) = _cache[key]
     t = z["t"]
+    tab = lip_table()
+    vr_d, vr_dp, vr = np.asarray(tab[0]), np.asarray(tab[3]), np.asarray(tab[5]) if tab[5] else None
     out = {"samples": [], "edges": [], "openings": [], "volumes": [], "seal_steps": 0, "seal_mismatch": 0}
     for cup in z["cups"]:
         B = z[f"c_{cup}"]
@@ -155,7 +160,12 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
             if on_f and st.sealed and vol[i] > 0.0:
                 if v_seal is None:
                     v_seal = (st.volume, vol[i])
-                out["volumes"].append((st.volume / vol[i], (st.volume / v_seal[0]) / (vol[i] / v_seal[1])))
+                r = 1.0
+                if vr is not None:        # the static collapse ratio at this compression and vacuum
+                    col = [float(np.interp(s[C.S_DEPTH], vr_d, vr[m])) for m in range(len(vr_dp))]
+                    r = float(np.interp(dp, vr_dp, col))
+                out["volumes"].append((st.volume / vol[i], (st.volume / v_seal[0]) / (vol[i] / v_seal[1]),
+                                       r * st.volume / vol[i]))
             elif not sealed[i]:
                 v_seal = None
             if on_f:
@@ -213,10 +223,11 @@ def summarize(results) -> dict:
                           "high": {"force_full": float(np.median(r[:, 5])), "force_reduced": float(np.median(r[:, 7])),
                                    "arm_full_mm": float(1e3 * np.median(r[:, 6])), "arm_reduced_mm": float(1e3 * np.median(r[:, 8]))}})
     out["edges_by_tilt"] = bands
-    V = np.array([x for r in results for x in r["volumes"]]) if any(r["volumes"] for r in results) else np.zeros((0, 2))
+    V = np.array([x for r in results for x in r["volumes"]]) if any(r["volumes"] for r in results) else np.zeros((0, 3))
     if len(V):
         q = lambda a: [float(np.percentile(a, x)) for x in (10, 50, 90)]      # noqa: E731
-        out["chamber"] = {"volume_ratio_p10_50_90": q(V[:, 0]), "growth_ratio_p10_50_90": q(V[:, 1]), "n": int(len(V))}
+        out["chamber"] = {"volume_ratio_p10_50_90": q(V[:, 0]), "growth_ratio_p10_50_90": q(V[:, 1]),
+                          "collapsed_volume_ratio_p10_50_90": q(V[:, 2]), "n": int(len(V))}
     return out
 
 
@@ -237,7 +248,8 @@ def _text(s: dict, label: str) -> str:
     if "chamber" in s:
         v, g = s["chamber"]["volume_ratio_p10_50_90"], s["chamber"]["growth_ratio_p10_50_90"]
         lines.append(f"- chamber while both sealed: volume reduced/full {v[1]:.2f} (10-90 %: {v[0]:.2f}-{v[2]:.2f}); "
-                     f"growth since the seal closed, reduced/full {g[1]:.2f} ({g[0]:.2f}-{g[2]:.2f})")
+                     f"growth since the seal closed, reduced/full {g[1]:.2f} ({g[0]:.2f}-{g[2]:.2f}); with the ANCF "
+                     f"lips' static collapse under the vacuum {s['chamber']['collapsed_volume_ratio_p10_50_90'][1]:.2f}")
     for b in s["edges_by_tilt"]:
         lo, hi = b["low"], b["high"]
         lines.append(f"- tilt {b['tilt_deg'][0]}-{b['tilt_deg'][1]} deg ({b['n']} steps): low edge {lo['force_reduced']:.2f} / "

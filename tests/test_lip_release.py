@@ -158,3 +158,17 @@ def test_bad_lip_table_is_one_clear_line(tmp_path, patch, field):
         _lip_table_cached(str(p), p.stat().st_mtime)
     msg = str(e.value)
     assert "\n" not in msg and field in msg
+
+
+def test_closed_form_chamber_collapse_share_scales_the_volume_ratio():
+    """``chamber_collapse = s`` hands the pneumatics the lip table's volume ratios ``r`` as
+    ``1 - s (1 - r)`` (none at 0, the full static collapse at 1) with the lip-section chamber."""
+    from cupmech.model.cup import cup_constants
+
+    r = np.asarray(lip_table()[5])
+    cup = cupmech.load_cup()
+    assert cup_constants(cup, _model(chamber_collapse=0.0)).tab_vr == ()
+    for share in (0.5, 1.0):
+        c = cup_constants(cup, _model(chamber_collapse=share))
+        assert c.vol_section
+        assert np.asarray(c.tab_vr) == pytest.approx(1.0 - share * (1.0 - r), rel=1e-12)

@@ -324,6 +324,9 @@ class ModelReducedLip(_Section):
     #: on while pressed), "seal_first" = sealed first, then the vacuum, by the lip's angle to the
     #: surface (lip table seal_first_*; geometry/model.toml)
     pressure_share: Literal["aligned", "seal_first"] = "aligned"
+    #: with chamber_volume = "lip_section": the share of the ANCF lips' static collapse under the
+    #: vacuum (lip table volume_ratio) that the chamber follows (0: none; geometry/model.toml)
+    chamber_collapse: Q("1", ge=0, le=1) = 0.0
 
 
 class ModelParams(_Design):

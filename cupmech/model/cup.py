@@ -275,7 +275,9 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         w_p=w, b_min=-a0,
         tab_d=tab[0] if tab else (), tab_n=tab[1] if tab else (), tab_l=tab[2] if tab else (),
         tab_dp=tab[3] if tab else (), tab_e=tab[4] if tab else (),
-        tab_vr=tab[5] if (tab and rl.chamber_volume == "vacuum_table") else (),
+        tab_vr=_collapse_rows(tab[5], 1.0 if rl.chamber_volume == "vacuum_table" else rl.chamber_collapse)
+        if (tab and (rl.chamber_volume == "vacuum_table" or (rl.chamber_volume == "lip_section" and rl.chamber_collapse > 0.0)))
+        else (),
         vol_section=rl.chamber_volume == "lip_section",
         p_centre=rl.pressure_centre,
     )
@@ -312,6 +314,12 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
     c_rim = damp(rim_k)
     return replace(consts, c_lip=c_lip, c_trigger=damp(kt), c_rim=c_rim,
                    tip_offset=0.5 * t, stop_depth=model.contact.holder_stop_depth, k_stop=ratio * rim_k, c_stop=c_rim * math.sqrt(ratio))
+
+
+def _collapse_rows(rows, share: float):
+    """The lip table's chamber volume ratios ``r`` under the vacuum, ``share`` of the way:
+    ``1 - share (1 - r)``."""
+    return tuple(tuple(1.0 - share * (1.0 - x) for x in row) for row in rows)
 
 
 def lip_normal_force(c: CupConstants, depth: float) -> float:

@@ -398,3 +398,24 @@ def test_lip_replay_records_the_full_cup_and_replays_the_reduced_lips(tmp_path):
     assert lr.main(["--from", str(src), "--cache", str(cache), "--workers", "1",
                     "--override", "model:reduced_lip.hysteresis=ancf_return"]) == 0
     assert files[0].stat().st_mtime_ns == t0
+
+
+def test_full_sensitivity_counts_outcomes_that_move_under_a_perturbation(tmp_path):
+    """``benchmarks/full_sensitivity.py``: the full model is re-run at every stored point with the
+    override applied; an override that changes nothing (mu at its design value) flips nothing
+    where the stored full outcome is the model's, and a stored outcome made wrong on purpose
+    counts as one flip, reported with the stored reduced outcome beside it."""
+    import full_sensitivity as fs
+
+    def row(i, full):
+        return {"gripper": "conv_cups", "index": i, "dv_zs": -0.5, "dv_ys": 0.3, "phi_e_deg": 0.0,
+                "full_outcome": full, "full_mode": None, "reduced_outcome": "success", "reduced_mode": None}
+    src = tmp_path / "fid.json"
+    src.write_text(json.dumps({"meta": {"seed": 3, "phi_s_deg": 70.0, "lip_elements": 4},
+                               "rows": [row(0, "success"), row(1, "v_failure")], "summary": {}}))
+    out = tmp_path / "sens"
+    assert fs.main(["--from", str(src), "--override", "surface:contact.mu=0.3", "--workers", "1", "--out", str(out)]) == 0
+    d = json.loads(out.with_suffix(".json").read_text())
+    assert d["n"] == 2 and d["flips"] == 1
+    (f,) = d["sets"][0]["flips"]
+    assert f["index"] == 1 and f["stored"] == "v_failure" and f["perturbed"] == "success" and f["reduced"] == "success"

@@ -101,19 +101,19 @@ def _record(p, cache: str) -> str:
     return str(out)
 
 
-def _reduced_lips(gripper: str, overrides):
-    from dataclasses import replace
-
+def _replay_lips(gripper: str, overrides):
+    """The reduced cup of ``gripper`` (impact constants, its lips only) with the model
+    ``overrides``, and its contact parameters ``(mu, kt, ct, roughness)``."""
     from cupmech.design.overrides import override
     from cupmech.model.cup import cup_constants
+    from cupmech.model.lipfit import lips_only
     from cupmech.simulate.impact import load_impact_designs
 
     d = load_impact_designs(f"{gripper}.toml")
     model, surf = d["model"], d["surface"]
     if overrides:       # model options may be words (override() validates them against the schema)
         model = override(model, {k.split(":", 1)[1]: v for k, v in overrides.items()})
-    c = cup_constants(d["gripper"].cup, model, m_ref=d["quad"].mass.system / 4.0)
-    c = replace(c, recess=1.0, t_lip=-1.0, stop_depth=1.0)           # lips only
+    c = lips_only(cup_constants(d["gripper"].cup, model, m_ref=d["quad"].mass.system / 4.0))
     return c, (surf.contact.mu, model.contact.stiffness, model.contact.damping, surf.contact.roughness_gap)
 
 
@@ -126,7 +126,7 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
     p = json.loads(str(z["point"]))
     key = (p["gripper"], json.dumps(overrides, sort_keys=True))
     if key not in _cache:
-        _cache[key] = _reduced_lips(p["gripper"], overrides)
+        _cache[key] = _replay_lips(p["gripper"], overrides)
     c, (mu, kt, ct, rough) = _cache[key]
     t = z["t"]
     tab = lip_table()

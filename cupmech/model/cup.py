@@ -256,6 +256,9 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
     K_h = math.pi * E * t * integ
     rl = model.reduced_lip
     tab = lip_table(rl.table) if rl.law == "ancf_table" else None
+    # the share of the ANCF lips' static collapse under the vacuum the chamber follows: all of it
+    # on the cone ("vacuum_table"), chamber_collapse on the lip section
+    collapse = {"vacuum_table": 1.0, "lip_section": rl.chamber_collapse}.get(rl.chamber_volume, 0.0)
     rim_k = model.contact.airframe_stiffness
     t2 = d.t2
     v_dead = math.pi * max(d.D2 / 2.0 - t2, 0.0) ** 2 * d.l2
@@ -275,9 +278,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         w_p=w, b_min=-a0,
         tab_d=tab[0] if tab else (), tab_n=tab[1] if tab else (), tab_l=tab[2] if tab else (),
         tab_dp=tab[3] if tab else (), tab_e=tab[4] if tab else (),
-        tab_vr=_collapse_rows(tab[5], 1.0 if rl.chamber_volume == "vacuum_table" else rl.chamber_collapse)
-        if (tab and (rl.chamber_volume == "vacuum_table" or (rl.chamber_volume == "lip_section" and rl.chamber_collapse > 0.0)))
-        else (),
+        tab_vr=_collapse_rows(tab[5], collapse) if (tab and collapse > 0.0) else (),
         vol_section=rl.chamber_volume == "lip_section",
         p_centre=rl.pressure_centre,
     )
@@ -871,14 +872,18 @@ class CupState:
     tip_x = _pair(S_TIPX0)
     del _get, _getset, _flag, _pair
 
-    def set_lip_readout(self, gap_pos, gap_neg, volume, force):
+    def set_lip_readout(self, gap_pos, gap_neg, volume, force, sides=()):
         """Lips modelled elsewhere (the full model's ANCF lips): their edge gaps [m], chamber
-        volume [m^3] and normal force [N] for the next evaluation (``None``: no lips built)."""
+        volume [m^3] and normal force [N] for the next evaluation (``None``: no lips built);
+        ``sides``: per side (+, -) the normal force [N], the contact resultant's x-force [N] and
+        its moment about the surface frame's origin [N m] (read-outs for the history)."""
         s = self.s
         if gap_pos is None:
             s[S_EXT] = 0.0
             return
         s[S_EXT], s[S_EXT_GAP0], s[S_EXT_GAP1], s[S_EXT_VOLUME], s[S_EXT_FN] = 1.0, gap_pos, gap_neg, volume, force
+        for m, (fn, fx, m0) in enumerate(sides):
+            s[S_EXT_FN0 + 3 * m], s[S_EXT_FX0 + 3 * m], s[S_EXT_M0 + 3 * m] = fn, fx, m0
 
 
 @njit
@@ -942,44 +947,43 @@ def _bracket(row, n, x):
 def _sealed_open(cst, tab_d, tab_p, beta, dp):
     """Height [m] of a sealed lip edge's rest face above the surface at which it lets go, for
     the lip angle ``beta`` [rad] to the surface and the vacuum ``dp`` [Pa] (lip table
-    ``sealed_open_height_m``, bilinear, clamped in the angle; below the first vacuum level
-    scaled with the free reach ``reach_m``, which vanishes without vacuum)."""
+    ``sealed_open_height_m``, bilinear, clamped in the angle and the vacuum; below the first
+    vacuum level scaled with the free reach ``reach_m``, which vanishes without vacuum), and
+    the table cell ``(ia, fa, idp, fd)`` it sits in (for :func:`_sealed_shape`)."""
     r0 = int(cst[_C_SE_ROW])
     na, nd = int(cst[_C_SE_NA]), int(cst[_C_SE_ND])
     ia, fa = _bracket(tab_d[r0], na, beta)
-    d0 = tab_d[r0 + 1, 0]
-    idp, fd = _bracket(tab_d[r0 + 1], nd, dp if dp > d0 else d0)
+    idp, fd = _bracket(tab_d[r0 + 1], nd, dp)
     h0 = (1.0 - fd) * tab_d[r0 + 2 + ia, idp] + fd * tab_d[r0 + 2 + ia, idp + 1]
     h1 = (1.0 - fd) * tab_d[r0 + 3 + ia, idp] + fd * tab_d[r0 + 3 + ia, idp + 1]
     h = (1.0 - fa) * h0 + fa * h1
+    d0 = tab_d[r0 + 1, 0]
     if dp < d0:
         if cst[_C_HAS_TDP] != 0.0:
             e0 = _interp(tab_p[0], tab_p[1], d0)
             h *= _interp(tab_p[0], tab_p[1], dp) / e0 if e0 > 0.0 else dp / d0
         else:
             h *= dp / d0
-    return h
+    return h, ia, fa, idp, fd
 
 
 @njit
-def _sealed_shape(cst, tab_d, beta, dp, x):
+def _sealed_shape(cst, tab_d, ia, fa, idp, fd, x):
     """Force of a sealed lip edge whose rest face stands at the fraction ``x`` of its opening
     height, over its force at the surface [1] (lip table ``sealed_force_shape``, bilinear in
-    angle and vacuum, linear in ``x``, clamped)."""
-    r0 = int(cst[_C_SE_ROW])
-    na, nd = int(cst[_C_SE_NA]), int(cst[_C_SE_ND])
-    n = tab_d.shape[1]
-    ia, fa = _bracket(tab_d[r0], na, beta)
-    idp, fd = _bracket(tab_d[r0 + 1], nd, dp)
+    angle and vacuum over the cell ``(ia, fa, idp, fd)`` of :func:`_sealed_open`, linear in
+    ``x``, clamped)."""
     if x <= 0.0:
         return 1.0
+    na, nd = int(cst[_C_SE_NA]), int(cst[_C_SE_ND])
+    n = tab_d.shape[1]
     u = x * (n - 1)
     j = int(u)
     if j >= n - 1:
         j, fu = n - 2, 1.0
     else:
         fu = u - j
-    base = r0 + 2 + na
+    base = int(cst[_C_SE_ROW]) + 2 + na
     out = 0.0
     for a, wa in ((ia, 1.0 - fa), (ia + 1, fa)):
         for b, wb in ((idp, 1.0 - fd), (idp + 1, fd)):
@@ -1223,13 +1227,11 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             if b_free < 0.0:
                 # free, vacuum-loaded edge: steepened to b_free
                 ty_free = py + rho * (ey * math.cos(b_free) + fy * math.sin(b_free))
-            beta_e = 0.0
-            h_o = 0.0
+            h_o, ia_s, fa_s, id_s, fd_s = 0.0, 0, 0.0, 0, 0.0
             if se_on and t0y > 0.0:
                 # a sealed edge short of the surface stays on it up to its opening height; a
                 # free one touches where its steepened lip reaches, within that height
-                beta_e = math.asin(min(max(-ey, -1.0), 1.0))
-                h_o = _sealed_open(cst, tab_d, tab_p, beta_e, dp)
+                h_o, ia_s, fa_s, id_s, fd_s = _sealed_open(cst, tab_d, tab_p, math.asin(min(max(-ey, -1.0), 1.0)), dp)
                 if t0y >= h_o or (not prev_on and ty_free >= 0.0):
                     s[ia + 1] = 0.0
                     s[S_RET_ON0 + k] = 0.0
@@ -1313,7 +1315,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
                             l_p = 0.0
                     if h_o > 0.0:
                         # the ANCF edge pulled off: its force over the height (lip table)
-                        n_p = dp * w_p * l_p * _sealed_shape(cst, tab_d, beta_e, dp, t0y / h_o)
+                        n_p = dp * w_p * l_p * _sealed_shape(cst, tab_d, ia_s, fa_s, id_s, fd_s, t0y / h_o)
                     else:
                         ext = t0y - ty_free if b_free < 0.0 else 0.0
                         n_p = dp * w_p * l_p * (1.0 - t0y / ext) if ext > 0.0 else 0.0

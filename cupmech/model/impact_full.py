@@ -52,7 +52,6 @@ import math
 
 import numpy as np
 
-from cupmech.model import cup as _cup
 from cupmech.model.impact import ImpactModel
 
 __all__ = ["FullImpactModel"]
@@ -272,12 +271,9 @@ class FullImpactModel(ImpactModel):
                     # ran at a third of their volume, and their pressure swung with the lips.
                     self.pneu.net.reset_chamber(j, v)
                     based.add(j)
-                self.cups[j].state.set_lip_readout(gap[2 * k], gap[2 * k + 1], v, fn[2 * k] + fn[2 * k + 1])
-                row, res = self.cups[j].state.s, batch.last_resultants
-                for m in (0, 1):
-                    row[_cup.S_EXT_FN0 + 3 * m] = fn[2 * k + m]
-                    row[_cup.S_EXT_FX0 + 3 * m] = res[2 * k + m, 0]
-                    row[_cup.S_EXT_M0 + 3 * m] = res[2 * k + m, 2]
+                res = batch.last_resultants
+                self.cups[j].state.set_lip_readout(gap[2 * k], gap[2 * k + 1], v, fn[2 * k] + fn[2 * k + 1],
+                                                   [(fn[i], res[i, 0], res[i, 2]) for i in (2 * k, 2 * k + 1)])
         self.pneu.t_now = t
         ok = super()._step(mbs, t)
         if batch is not None:

@@ -147,13 +147,14 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
     return {"depth_mm": list(depths_mm), "N+": fp, "N-": fm, "gap+": gp, "gap-": gm}
 
 
-def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, dp: float = 0.0,
-                       lip_elements: int | None = 4, speed: float = 0.02, model=None, cup=None, surface=None):
-    """One ANCF lip side (+1) of a fixed cup pressed by a surface that its lip meets at the
-    angle ``beta_deg`` (35 deg: the aligned cup; larger: the low edge of a tilted cup, smaller:
-    the high one), under the constant chamber vacuum ``dp`` [Pa] (as :func:`full_lip_response`);
-    returns the edge's normal force [N] at each depth [mm] of its rest face past the surface (the
-    median of five samples 0.05 mm apart, as :func:`full_lip_response`)."""
+def _edge_lip(beta_deg: float, travel, pressure=None, lip_elements: int | None = 4, model=None, cup=None, surface=None):
+    """One ANCF lip side (+1) of a fixed cup and a surface that its lip meets at the angle
+    ``beta_deg`` (35 deg: the aligned cup; larger: the low edge of a tilted cup, smaller: the
+    high one), moving along its own normal. ``travel``: a speed [m/s] -- the surface comes at it
+    from 0.1 mm short of the first touch of the lip's rest face (a constant-velocity plane, no
+    Python callback) -- or ``travel(t) -> (d, v)``, the surface's position past that first touch
+    [m] and its speed. ``pressure(t)``: the chamber vacuum [Pa] on the lip (``None``: none).
+    Returns ``(mbs, handles, settings, model)``, nothing solved yet."""
     import numpy as np
 
     from cupmech.model import _exu
@@ -162,13 +163,39 @@ def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, 
     cup, model, surface = _designs(model, cup, surface)
     sec = lip_section(cup)
     # tilting the plane by tau steepens side +1 (the lowered edge) by tau
-    n = _plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle))
-    lam = float(_lip_tips(cup)[0] @ np.asarray(n)) - 0.5 * sec.thickness - 1e-4
-    plane = Plane(point=(lam * n[0], lam * n[1]), normal=n, velocity=(speed * n[0], speed * n[1]))
+    n = np.asarray(_plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle)))
+    lam = float(_lip_tips(cup)[0] @ n) - 0.5 * sec.thickness         # the rest face touches here
+    if callable(travel):
+        def motion(t):
+            d, v = travel(t)
+            return (lam + d) * n, n, v * n
+
+        plane = Plane(motion=motion)
+    else:
+        p0 = lam - 1e-4
+        plane = Plane(point=(p0 * n[0], p0 * n[1]), normal=n, velocity=(travel * n[0], travel * n[1]))
     sc, mbs = _exu.new_system()
     hs = _ground_lips(mbs, cup, model, surface, plane, lip_elements, sides=(+1,))
-    ss = _press_settings(mbs, hs, model, (lambda t: dp) if dp else None)
+    return mbs, hs, _press_settings(mbs, hs, model, pressure), model
+
+
+def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, dp: float = 0.0,
+                       lip_elements: int | None = 4, speed: float = 0.02, model=None, cup=None, surface=None):
+    """One ANCF lip side (+1) of a fixed cup pressed at ``speed`` by a surface that its lip meets
+    at the angle ``beta_deg`` (:func:`_edge_lip`), under the constant chamber vacuum ``dp`` [Pa]
+    (as :func:`full_lip_response`); returns the edge's normal force [N] at each depth [mm] of its
+    rest face past the surface (the median of five samples 0.05 mm apart, as
+    :func:`full_lip_response`)."""
+    mbs, hs, ss, model = _edge_lip(beta_deg, speed, (lambda t: dp) if dp else None, lip_elements, model, cup, surface)
     return _press_samples(mbs, ss, model, hs, depths_mm, speed)[0][0]
+
+
+def lips_only(c):
+    """The reduced cup constants ``c`` with only the lips responding: the trigger and the holder
+    rim and stop kept out of the way (the lip experiments here, ``benchmarks/lip_replay.py``)."""
+    from dataclasses import replace
+
+    return replace(c, recess=1.0, t_lip=-1.0, stop_depth=1.0)
 
 
 def _reduced_lips(cup, model, surface, consts=None):
@@ -183,7 +210,7 @@ def _reduced_lips(cup, model, surface, consts=None):
 
     c0 = consts or cup_constants(cup, model)
     st = CupState(c0.rest_volume())
-    c = replace(c0, recess=1.0, t_lip=-1.0, stop_depth=1.0, c_lip=0.0)
+    c = replace(lips_only(c0), c_lip=0.0)        # quasi-static: no lip damping
     mu, rough = surface.contact.mu, surface.contact.roughness_gap
     kt, ct = model.contact.stiffness, model.contact.damping
 
@@ -238,23 +265,14 @@ def _edge_cycle(beta_deg: float, dp: float, dmax_mm: float, depths_mm, *, lip_el
     the median of five samples 0.05 mm apart, as :func:`full_lip_response`)."""
     import numpy as np
 
-    from cupmech.model import _exu
-    from cupmech.model.lip import Plane, lip_section
-
-    cup, model, surface = _designs()
-    sec = lip_section(cup)
-    n = np.asarray(_plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle)))
-    lam = float(_lip_tips(cup)[0] @ n) - 0.5 * sec.thickness - 1e-4
     t_turn = (1e-3 * dmax_mm + 1e-4) / speed
 
-    def motion(t):
+    def travel(t):
         if t < t_turn:
-            return (lam + speed * t) * n, n, speed * n
-        return (lam + speed * (2.0 * t_turn - t)) * n, n, -speed * n
+            return speed * t - 1e-4, speed
+        return speed * (2.0 * t_turn - t) - 1e-4, -speed
 
-    sc, mbs = _exu.new_system()
-    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements, sides=(+1,))
-    ss = _press_settings(mbs, hs, model, (lambda t: dp) if dp else None)
+    mbs, hs, ss, model = _edge_lip(beta_deg, travel, (lambda t: dp) if dp else None, lip_elements)
     t, load, unload = 0.0, {}, {}
     ds = sorted(float(x) for x in depths_mm if x <= dmax_mm + 1e-9)
     for d in ds:
@@ -369,31 +387,18 @@ def sealed_edge_pull(beta_deg: float, dp: float, *, depth_mm: float = 1.0, speed
     [m], rows)``: the height of the edge's rest face above the surface at which the edge
     lets go (its seal gap passes 10 um; the last height reached if the solver stops at the
     snap) and ``(h [m], normal force [N])`` every ``dh_mm`` on the way."""
-    import numpy as np
-
-    from cupmech.model import _exu
-    from cupmech.model.lip import Plane, lip_section
-
-    cup, model, surface = _designs()
-    sec = lip_section(cup)
-    n = np.asarray(_plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle)))
-    lam = float(_lip_tips(cup)[0] @ n) - 0.5 * sec.thickness        # the rest face touches here
     t_press = (1e-3 * depth_mm + 1e-4) / speed
     t_vac = t_press + 0.005
     t_pull = t_vac + ramp + 0.005
 
-    def motion(t):
+    def travel(t):
         if t < t_press:
-            d, v = speed * t - 1e-4, speed
-        elif t < t_pull:
-            d, v = 1e-3 * depth_mm, 0.0
-        else:
-            d, v = 1e-3 * depth_mm - speed * (t - t_pull), -speed
-        return (lam + d) * n, n, v * n
+            return speed * t - 1e-4, speed
+        if t < t_pull:
+            return 1e-3 * depth_mm, 0.0
+        return 1e-3 * depth_mm - speed * (t - t_pull), -speed
 
-    sc, mbs = _exu.new_system()
-    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements, sides=(+1,))
-    ss = _press_settings(mbs, hs, model, lambda t: dp * min(max(t - t_vac, 0.0) / ramp, 1.0))
+    mbs, hs, ss, model = _edge_lip(beta_deg, travel, lambda t: dp * min(max(t - t_vac, 0.0) / ramp, 1.0), lip_elements)
     t = _solve_span(mbs, ss, model, 0.0, t_pull)
     rows, h, dh = [], -1e-3 * depth_mm, 1e-3 * dh_mm
     while h < 0.015:
@@ -436,7 +441,7 @@ def sealed_edge_from_full(lip_elements: int = 4, angles_deg=SEALED_ANGLES_DEG, d
 
 def _reduced_edge_pose(beta_deg: float, model=None):
     """The reduced cup (lips only) tilted so that the lip of its edge 0 meets the surface at
-    ``beta_deg`` (35: aligned): ``(constants, state, ev, h0)`` with ``ev(h, vh, dt)`` evaluating
+    ``beta_deg`` (35: aligned): ``(constants, state, ev)`` with ``ev(h, vh, dt)`` evaluating
     it with edge 0's rest face at the height ``h`` [m] above the surface, moving at ``vh``."""
     from cupmech.model.cup import evaluate_cup
 
@@ -515,28 +520,18 @@ def _seal_first_share(beta_deg: float, depth_mm: float, dps=TABLE_DP, *, lip_ele
     ``depth_mm``, then the vacuum ramped through ``dps`` (``ramp`` s per 60 kPa): the edge's
     normal force [N] before the vacuum and at each level (``nan`` from a level the solver did
     not reach)."""
-    import numpy as np
-
-    from cupmech.model import _exu
-    from cupmech.model.lip import Plane, lip_section
-
-    cup, model, surface = _designs()
-    sec = lip_section(cup)
-    n = np.asarray(_plane_normal(math.radians(beta_deg) - (0.5 * math.pi - cup.lip.cone_angle)))
-    lam = float(_lip_tips(cup)[0] @ n) - 0.5 * sec.thickness - 1e-4
     t_press = (1e-3 * depth_mm + 1e-4) / speed
     t_vac = t_press + 0.005
     dp_max = max(dps)
     t_ramp = ramp * dp_max / 60e3
 
-    def motion(t):
+    def travel(t):
         if t < t_press:
-            return (lam + speed * t) * n, n, speed * n
-        return (lam + speed * t_press) * n, n, 0.0 * n
+            return speed * t - 1e-4, speed
+        return speed * t_press - 1e-4, 0.0
 
-    sc, mbs = _exu.new_system()
-    hs = _ground_lips(mbs, cup, model, surface, Plane(motion=motion), lip_elements, sides=(+1,))
-    ss = _press_settings(mbs, hs, model, lambda t: dp_max * min(max(t - t_vac, 0.0) / t_ramp, 1.0))
+    mbs, hs, ss, model = _edge_lip(beta_deg, travel, lambda t: dp_max * min(max(t - t_vac, 0.0) / t_ramp, 1.0),
+                                   lip_elements)
     t = _solve_span(mbs, ss, model, 0.0, t_vac)
     f0, out = float(hs[0].normal_force(mbs)), []
     for dp in dps:

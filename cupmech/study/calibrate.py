@@ -404,11 +404,13 @@ def write_calibration(result: CalibrationResult, path: Path) -> None:
         lines += ["", f"# Verification at fidelity {v['fidelity']}: the fit's best point and its start point evaluated again;",
                   f"# the one with the lower cost there is kept ({v['kept']}).", "[verification]",
                   f'fidelity = "{v["fidelity"]}"', f'kept = "{v["kept"]}"']
+        def table(values):
+            return ", ".join(f"{k} = {x:.6g}" if math.isfinite(x) else f"{k} = nan" for k, x in values.items())
+
         for name in ("fitted", "initial"):
             e = v[name]
-            vals = ", ".join(f"{k} = {x:.6g}" if math.isfinite(x) else f"{k} = nan" for k, x in e["values"].items())
-            fit = ", ".join(f"{k} = {x:.6g}" if math.isfinite(x) else f"{k} = nan" for k, x in e["fit_values"].items())
             lines.append(f"{name} = {{ x = [{', '.join(f'{x:.9g}' for x in e['x'])}], cost = {e['cost']:.6g}, "
-                         f"values = {{ {vals} }}, fit_cost = {e['fit_cost']:.6g}, fit_values = {{ {fit} }} }}")
+                         f"values = {{ {table(e['values'])} }}, fit_cost = {e['fit_cost']:.6g}, "
+                         f"fit_values = {{ {table(e['fit_values'])} }} }}")
     path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(path, "\n".join(lines) + "\n")

@@ -26,6 +26,9 @@ Reduced-only re-check (``--reduced-against JSON``)
     ``meta.model_version`` is printed next to the current one; a changed *reduced* model bumps
     the version too, so the check cannot be automatic). Prints the agreement per set, the points
     whose reduced outcome changed and the remaining disagreements; ``--out`` gets a JSON of them.
+    ``--model TOML`` runs the reduced model with another model design file (a copy of
+    ``geometry/model.toml`` with a reduced-lip option or another lip table switched on), so word
+    options are judged without editing the design file.
 
 Refinement of the disagreements (``--refine-disagreements JSON``)
     Re-runs the full model at every disagreeing point of an earlier run (main set and
@@ -479,22 +482,26 @@ def _stored_sets(src: Path):
     return meta, sets
 
 
-def _row_task(meta: dict, seed: int, row: dict, fidelity: str, tag: str, overrides=None) -> dict:
+def _row_task(meta: dict, seed: int, row: dict, fidelity: str, tag: str, overrides=None, model=None) -> dict:
     """Study-runner task re-running the stored ``row`` of set ``seed`` at ``fidelity`` (point id
-    ``gripper/index/tag-seedS``)."""
-    return {"point_id": f"{row['gripper']}/{row['index']:03d}/{tag}-seed{seed}", "simulator": SIMULATOR,
+    ``gripper/index/tag-seedS``); ``model``: another model design file (default ``geometry/model.toml``)."""
+    extra = {"model": str(model)} if model else {}
+    return {**extra, "point_id": f"{row['gripper']}/{row['index']:03d}/{tag}-seed{seed}", "simulator": SIMULATOR,
             "gripper": f"{row['gripper']}.toml", "phi_s": math.radians(meta["phi_s_deg"]), "surface_speed": 0.0,
             "dv_ys": row["dv_ys"], "dv_zs": row["dv_zs"], "phi_e": math.radians(row["phi_e_deg"]),
             "fidelity": fidelity, "overrides": overrides or None, "seed": 0}
 
 
-def reduced_recheck(src: Path, workers: int | None = None, progress: bool = False) -> dict:
+def reduced_recheck(src: Path, workers: int | None = None, progress: bool = False, model=None) -> dict:
     """Reduced model (current code) against the stored full outcomes of an earlier run's JSON
-    ``src`` (main rows and independent sets); see the module docstring."""
+    ``src`` (main rows and independent sets); see the module docstring. ``model``: a model design
+    file for the reduced runs (a reduced-lip option or table switched in a copy of
+    ``geometry/model.toml``)."""
     meta, sets = _stored_sets(src)
-    tasks = [_row_task(meta, sd, r, "reduced", "reduced") for sd, rows in sets.items() for r in rows]
+    tasks = [_row_task(meta, sd, r, "reduced", "reduced", model=model) for sd, rows in sets.items() for r in rows]
     res = run_tasks(tasks, workers, progress)
-    out = {"source": str(src), "source_model_version": meta.get("model_version"), "sets": []}
+    out = {"source": str(src), "source_model_version": meta.get("model_version"), "sets": [],
+           "reduced_model_file": str(model) if model else None}
     for sd, rows in sets.items():
         new = []
         for r in rows:
@@ -590,6 +597,8 @@ def main(argv=None) -> int:
                     help="only re-write the markdown report of an earlier run's JSON (next to it)")
     ap.add_argument("--reduced-against", metavar="JSON", default=None,
                     help="only re-run the reduced model against the stored full outcomes of an earlier run's JSON")
+    ap.add_argument("--model", metavar="TOML", default=None,
+                    help="with --reduced-against: model design file for the reduced runs (default geometry/model.toml)")
     ap.add_argument("--refine-disagreements", metavar="JSON", default=None,
                     help="only re-run the full model, refined, at the disagreements of an earlier run's JSON")
     a = ap.parse_args(argv)
@@ -617,7 +626,10 @@ def main(argv=None) -> int:
         if not src.is_file():
             print(f"--reduced-against: no such file {src}", file=sys.stderr)
             return 2
-        rc = reduced_recheck(src, a.workers)
+        if a.model and not Path(a.model).is_file():
+            print(f"--model: no such file {a.model}", file=sys.stderr)
+            return 2
+        rc = reduced_recheck(src, a.workers, model=a.model)
         _print_recheck(rc)
         if a.out != ap.get_default("out"):
             Path(a.out).with_suffix(".json").write_text(json.dumps(rc, indent=1, default=str))

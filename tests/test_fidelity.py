@@ -419,3 +419,28 @@ def test_full_sensitivity_counts_outcomes_that_move_under_a_perturbation(tmp_pat
     assert d["n"] == 2 and d["flips"] == 1
     (f,) = d["sets"][0]["flips"]
     assert f["index"] == 1 and f["stored"] == "v_failure" and f["perturbed"] == "success" and f["reduced"] == "success"
+
+
+def test_reference_convergence_counts_the_three_way_agreement(tmp_path):
+    """``benchmarks/reference_convergence.py`` on two hand-made runs over the same four points:
+    the fine and coarse references differ at one point, the reduced model at another; the
+    counts, the split point and the side the reduced model takes follow by hand."""
+    import reference_convergence as rcv
+
+    def run(path, full, reduced=("success", "success", "v_failure", "success")):
+        rows = [{"gripper": "md_gripper", "index": i, "dv_zs": -0.1 * i, "dv_ys": 0.2, "phi_e_deg": 1.0,
+                 "full_outcome": f, "full_mode": "m", "reduced_outcome": r, "reduced_mode": "m"}
+                for i, (f, r) in enumerate(zip(full, reduced))]
+        path.write_text(json.dumps({"meta": {"seed": 47, "phi_s_deg": 70.0, "lip_elements": 0},
+                                    "rows": rows, "summary": {}}))
+        return path
+    fine = run(tmp_path / "fine.json", ("success", "success", "success", "success"))
+    coarse = run(tmp_path / "coarse.json", ("success", "success", "success", "v_failure"))
+    out = tmp_path / "rc"
+    assert rcv.main(["--fine", str(fine), "--coarse", str(coarse), "--out", str(out)]) == 0
+    g = json.loads(out.with_suffix(".json").read_text())["groups"]["overall"]
+    assert (g["reduced_vs_fine"]["agree"], g["reduced_vs_coarse"]["agree"], g["coarse_vs_fine"]["agree"]) == (3, 2, 3)
+    assert g["reduced_vs_fine_where_references_agree"] == {**g["reduced_vs_fine_where_references_agree"], "agree": 2, "n": 3}
+    assert (g["split_points"], g["reduced_sides_with_fine"], g["reduced_sides_with_coarse"]) == (1, 1, 0)
+    assert "| 47 | md_gripper | 3 |" in out.with_suffix(".md").read_text()
+    assert rcv.main(["--fine", str(tmp_path / "missing.json"), "--coarse", str(coarse)]) == 2

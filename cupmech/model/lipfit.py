@@ -935,6 +935,18 @@ def swing_from_full(lip_elements: int = 4, accel: float = SWING_ACCEL, duration:
             "lip_elements": lip_elements, "accel_m_s2": accel}
 
 
+def _write_command(tab: dict, path) -> str:
+    """The command that writes ``path`` (the defaults: 4 elements into ``reduced_lip_table.toml``)."""
+    from pathlib import Path
+
+    cmd = "python -m cupmech.model.lipfit --write"
+    if int(tab["lip_elements"]) != 4:
+        cmd += f" --lip-elements {int(tab['lip_elements'])}"
+    if Path(path).name != "reduced_lip_table.toml":
+        cmd += f" --table {Path(path).name}"
+    return cmd
+
+
 def write_table(tab: dict, path) -> None:
     """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
     from pathlib import Path
@@ -950,7 +962,7 @@ def write_table(tab: dict, path) -> None:
              "# Written by `python -m cupmech.model.lipfit --write`; rerun it when the lip design or the ANCF lip changes.",
              'name = "reduced lip edge table"',
              'source = "fitted"',
-             'script = "python -m cupmech.model.lipfit --write"',
+             f'script = "{_write_command(tab, path)}"',
              f"lip_elements = {tab['lip_elements']}",
              f"width_m = {tab['width_m']:.6g}",
              f"depth_m = {arr(tab['depth_m'])}",
@@ -1029,12 +1041,14 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m cupmech.model.lipfit",
                                  description="Tabulate the ANCF lip's edge law for the reduced lip and compare both.")
     ap.add_argument("--lip-elements", type=int, default=4)
-    ap.add_argument("--write", action="store_true", help="write data/reduced_lip_table.toml")
+    ap.add_argument("--write", action="store_true", help="write the table into data/ (name: --table)")
+    ap.add_argument("--table", default="reduced_lip_table.toml",
+                    help="file name in data/ that --write writes (model.reduced_lip.table selects it)")
     ap.add_argument("--out", default=None, help="write the comparison (JSON) here")
     a = ap.parse_args(argv)
     tab = lip_table_from_full(a.lip_elements)
     if a.write:
-        write_table(tab, data_dir() / "reduced_lip_table.toml")
+        write_table(tab, data_dir() / a.table)
     print("depth [mm]  force [N]  pressure length [mm]")
     for d, n, ell in zip(tab["depth_m"], tab["force_N"], tab["pressure_length_m"]):
         print(f"  {1e3 * d:5.2f}  {n:7.3f}  {1e3 * ell:6.2f}")

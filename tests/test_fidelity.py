@@ -152,6 +152,32 @@ def test_reduced_recheck_compares_the_reduced_model_with_stored_full_outcomes(tm
     assert rc["source_model_version"] == "stored" and rc["model_version"].startswith("impact-")
 
 
+def test_reduced_recheck_runs_the_reduced_model_with_another_model_file(tmp_path):
+    """``--reduced-against --model TOML``: the reduced runs use the given model design file. A copy
+    of ``geometry/model.toml`` whose dynamic phase ends 5 ms after the start cannot hold the
+    paper's nominal MD-Gripper impact, which the design file's model holds; a missing file is
+    one line and exit code 2."""
+    import re
+
+    from cupmech.design.loader import geometry_dir
+
+    text = (geometry_dir() / "model.toml").read_text()
+    short, n = re.subn(r"^end_time = \{ value = [0-9.]+", "end_time = { value = 0.005", text, flags=re.M)
+    assert n == 1
+    model = tmp_path / "model.toml"
+    model.write_text(short)
+    src = tmp_path / "fid.json"
+    src.write_text(json.dumps({"meta": {"seed": 3, "phi_s_deg": 70.0, "model_version": "stored"},
+                               "rows": [{"gripper": "md_gripper", "index": 0, "dv_zs": -0.5, "dv_ys": 0.3,
+                                         "phi_e_deg": 0.0, "full_outcome": "success", "full_mode": "held",
+                                         "reduced_outcome": "success", "reduced_mode": "held"}],
+                               "summary": {}}))
+    assert fa.reduced_recheck(src, workers=1)["sets"][0]["agreement"]["outcome_agree"] == 1
+    rc = fa.reduced_recheck(src, workers=1, model=model)
+    assert rc["sets"][0]["agreement"]["outcome_agree"] == 0 and rc["reduced_model_file"] == str(model)
+    assert fa.main(["--reduced-against", str(src), "--model", str(tmp_path / "missing.toml")]) == 2
+
+
 def test_refine_disagreements_reruns_only_the_disagreeing_points_refined(tmp_path):
     """``--refine-disagreements``: only a disagreeing point is re-run, with the full model at the
     design file's element count and at half its step; a stored full outcome the refined runs

@@ -10,7 +10,10 @@ machine.
 ``--baseline DIR`` also runs the same cases with the cupmech package of another checkout
 ``DIR`` (e.g. ``git worktree add /tmp/base <commit>``), in a subprocess, interleaved with this
 one ``--rounds`` times, and reports the ratio of the medians (the machines are shared and
-noisy: interleaving exposes both to the same load). ``--out FILE`` writes the JSON.
+noisy: interleaving exposes both to the same load). ``--paired N`` (with ``--baseline``) runs
+both in two warm worker processes, the same impact one after the other in ABBA order, ``N``
+pairs per case, and reports the median of the pairs' ratios (robust against the machine's
+speed drifting within minutes). ``--out FILE`` writes the JSON.
 """
 
 from __future__ import annotations
@@ -74,6 +77,75 @@ def _run_elsewhere(root: str, repeats: int) -> list:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def _serve() -> None:
+    """Worker of ``--paired``: warm up, then run one reduced impact per request line
+    ``"<gripper> <case index>"`` on stdin and answer its wall time [ms] (and outcome)."""
+    from cupmech.simulate import simulate_impact
+    from cupmech.simulate.impact import load_impact_designs
+
+    kws = {}
+    for g in ("md_gripper.toml", "conv_cups.toml"):
+        d = load_impact_designs(g)
+        kws[g] = dict(gripper=d["gripper"], quadrotor=d["quad"], pneumatics=d["pneumatics"], surface=d["surface"],
+                      model=d["model"])
+        simulate_impact(**kws[g], phi_s=1.2, dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, fidelity="reduced")
+    print("ready", flush=True)
+    for line in sys.stdin:
+        g, i = line.split()
+        c = CASES[int(i)]
+        t0 = time.perf_counter()
+        r = simulate_impact(**kws[g], phi_s=math.radians(c["phi_s"]), dv_ys=c["dv_ys"], dv_zs=c["dv_zs"],
+                            phi_e=math.radians(c["phi_e"]), fidelity="reduced")
+        print(f"{1e3 * (time.perf_counter() - t0)!r} {r.outcome}", flush=True)
+
+
+def _paired(baseline: str, pairs: int) -> dict:
+    """Paired comparison with the checkout ``baseline``: two warm worker processes (this
+    checkout's cupmech and the baseline's) run the same reduced impact one after the other,
+    in ABBA order, ``pairs`` times per case and gripper; the ratio of each pair's wall times
+    cancels the machine's slow drifts (shared machines change speed by 1.5x within minutes)."""
+    here = Path(__file__).resolve().parents[1]
+    code = f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_impact as b; b._serve()"
+    procs = {}
+    for key, root in (("this", here), ("baseline", Path(baseline))):
+        env = dict(os.environ, PYTHONPATH=str(root))
+        procs[key] = subprocess.Popen([sys.executable, "-c", code], env=env, cwd=str(root), text=True,
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    for p in procs.values():
+        if p.stdout.readline().strip() != "ready":
+            raise RuntimeError("bench worker failed to start")
+
+    def run(key, g, i):
+        p = procs[key]
+        p.stdin.write(f"{g} {i}\n")
+        p.stdin.flush()
+        ms, outcome = p.stdout.readline().split()
+        return float(ms), outcome
+
+    res = {}
+    try:
+        for g in ("md_gripper.toml", "conv_cups.toml"):
+            walls = {"this": [], "baseline": []}
+            ratios, mismatches = [], 0
+            for k in range(pairs):
+                order = ("this", "baseline") if k % 2 == 0 else ("baseline", "this")
+                for i in range(len(CASES)):
+                    got = {key: run(key, g, i) for key in order}
+                    walls["this"].append(got["this"][0])
+                    walls["baseline"].append(got["baseline"][0])
+                    ratios.append(got["baseline"][0] / got["this"][0])
+                    mismatches += got["this"][1] != got["baseline"][1]
+            q = statistics.quantiles(ratios, n=4)
+            res[g] = {"pairs": len(ratios), "median_wall_ms": {k: statistics.median(v) for k, v in walls.items()},
+                      "median_ratio_baseline_over_this": statistics.median(ratios),
+                      "ratio_q1": q[0], "ratio_q3": q[2], "outcome_mismatches": mismatches}
+    finally:
+        for p in procs.values():
+            p.stdin.close()
+            p.wait(timeout=60)
+    return res
+
+
 def _git_head(root) -> str:
     try:
         return subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
@@ -88,6 +160,8 @@ def main(argv=None) -> int:
     ap.add_argument("--no-full", action="store_true")
     ap.add_argument("--baseline", default=None, help="checkout whose cupmech to compare with (interleaved)")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds with --baseline")
+    ap.add_argument("--paired", type=int, default=0, metavar="N",
+                    help="with --baseline: N ABBA pairs per case in two warm workers instead of rounds")
     ap.add_argument("--out", default=None, help="write the results (JSON) here")
     args = ap.parse_args(argv)
     import platform
@@ -104,7 +178,11 @@ def main(argv=None) -> int:
             "target_reduced_median_ms": 60}
     out = []
     comparison = None
-    if args.baseline:
+    if args.baseline and args.paired:
+        comparison = {"baseline": str(args.baseline), "baseline_commit": _git_head(args.baseline),
+                      "paired": _paired(args.baseline, args.paired)}
+        out.extend(_reduced_pair(args.repeats))
+    elif args.baseline:
         rounds = {"this": [], "baseline": []}
         for _ in range(args.rounds):
             rounds["baseline"].append(_run_elsewhere(args.baseline, args.repeats))
@@ -125,8 +203,8 @@ def main(argv=None) -> int:
     for o in out:
         print(json.dumps(o))
     if comparison:
-        print(json.dumps({k: comparison[k] for k in ("baseline_commit", "median_of_round_medians_ms",
-                                                     "ratio_baseline_over_this")}))
+        print(json.dumps({k: comparison[k] for k in ("baseline_commit", "paired", "median_of_round_medians_ms",
+                                                     "ratio_baseline_over_this") if k in comparison}))
     if args.out:
         doc = dict(meta, results=out)
         if comparison:

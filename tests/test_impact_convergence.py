@@ -118,3 +118,20 @@ def test_min_pressure_converges(runs):
     err = [abs(x - v[-1]) for x in v[:-1]]
     assert all(e <= 0.01 * abs(v[-1]) for e in err), v
     assert err[0] == max(err), (v, err)
+
+
+@pytest.mark.parametrize("gripper", ["md_gripper.toml", "conv_cups.toml"])
+def test_metrics_converge_in_the_newton_tolerance(gripper):
+    """Convergence in the Newton tolerance (``model.solver.reduced_newton_tolerance``, 1e-6):
+    tightening it a hundredfold changes no outcome and moves the peak force and the minimum
+    pressure by far less than the step-size error above (0.5 %, 0.3 %). Measured (ninth
+    session, MD-Gripper, 1.5 m/s at 5 deg): peak 863.0886 N at 1e-6 against 863.0884 N at
+    1e-8 (2e-7); 863.1064 N at 1e-5 .. 1e-3 (2e-5, one iteration per step: caught by the
+    1e-5 bound). 2048 stored fidelity-set impacts kept their outcomes when the default went
+    from modified Newton at 1e-8 to full Newton at 1e-6."""
+    kw = dict(phi_s=math.radians(70), dv_ys=0.3, dv_zs=-1.5, phi_e=math.radians(5))
+    loose = simulate_impact(gripper, **kw)
+    tight = simulate_impact(gripper, **kw, overrides={"model:solver.reduced_newton_tolerance": 1e-8})
+    assert (loose.outcome, loose.mode) == (tight.outcome, tight.mode)
+    assert loose.peak_normal_force_N == pytest.approx(tight.peak_normal_force_N, rel=1e-5)
+    assert loose.min_pressure_Pa == pytest.approx(tight.min_pressure_Pa, rel=1e-5)

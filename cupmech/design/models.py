@@ -301,6 +301,11 @@ class ModelSolver(_Section):
     rest_speed: Q("m/s", gt=0, le=10) = 0.1
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
     load_predictor: Q("1", ge=0, le=1) = 1.0
+    #: Newton method of the reduced model's generalized-alpha steps: "full" (Jacobian every
+    #: iteration) or "modified" (Exudyn's reused Jacobian); geometry/model.toml
+    reduced_newton: Literal["full", "modified"] = "full"
+    #: relative residual reduction at which the reduced model's Newton iteration stops
+    reduced_newton_tolerance: Q("1", gt=0, le=1e-3) = 1.0e-6
 
 
 class ModelReducedLip(_Section):

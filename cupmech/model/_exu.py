@@ -23,7 +23,7 @@ from cupmech.errors import CupmechInputError
 __all__ = [
     "exudyn", "new_system", "dynamic_settings", "static_settings", "rot2", "perp", "unit2",
     "body_node", "body_frame", "keep_alive", "rigid_marker", "body_point_global",
-    "snapshot_state", "restore_state", "set_node_initial_values",
+    "snapshot_state", "restore_state", "set_node_initial_values", "add_generalized_forces",
 ]
 
 
@@ -244,3 +244,23 @@ def restore_state(mbs, snap: dict) -> None:
             raise RuntimeError("restore_state: data coordinates were removed by the re-assembly")
         d[:d_old.size] = d_old
         sd.SetDataCoordinates(d.tolist(), configuration=ini)
+
+
+def add_generalized_forces(mbs, nodes) -> int:
+    """Add one settable generalized force on the coordinates ``[x, y, theta]`` of each of the
+    ``NodeRigidBody2D`` ``nodes``; return its object number.
+
+    It is an ``ObjectGenericODE2`` with no mass and no stiffness whose ``forceVector`` (length
+    ``3 len(nodes)``: ``fx, fy, m`` per node, [N, N, N m]) enters the right-hand side, the same
+    as a ``LoadForceVector`` at the body's centre of mass (the node) plus a
+    ``LoadTorqueVector``. One ``SetObjectParameter(obj, "forceVector", f)`` per step sets the
+    loads of all bodies (a ``float64`` array of the right length): the impact pre-step's
+    explicit loads cost one Python-to-Exudyn call instead of two per body.
+    """
+    exu = exudyn()
+    from exudyn.itemInterface import ObjectGenericODE2
+
+    n = 3 * len(nodes)
+    zero = exu.MatrixContainer(np.zeros((n, n)))
+    return int(mbs.AddObject(ObjectGenericODE2(nodeNumbers=[int(k) for k in nodes], massMatrix=zero,
+                                                stiffnessMatrix=zero, forceVector=[0.0] * n)))

@@ -31,13 +31,12 @@ def outline_points(quad) -> list[tuple[float, float]]:
 
 @dataclass
 class AirframeHandle:
-    """Exudyn indices of the airframe: node, body, COM marker, resultant force/torque loads, thrust."""
+    """Exudyn indices of the airframe: node, body, COM marker, thrust load (the contact loads of
+    the impact pre-step act on the node, :func:`cupmech.model._exu.add_generalized_forces`)."""
 
     node: int
     body: int
     marker: int
-    load_force: int
-    load_torque: int
     load_thrust: int
     mass: float
     inertia: float
@@ -46,7 +45,8 @@ class AirframeHandle:
 
 def add_airframe(mbs, *, mass: float, inertia: float, position, angle: float, velocity,
                  gravity, thrust: float) -> AirframeHandle:
-    """Add the airframe rigid body with gravity, thrust and a resultant contact load pair.
+    """Add the airframe rigid body with gravity and thrust (the contact loads: the impact model's
+    generalized force on the node).
 
     Parameters
     ----------
@@ -67,7 +67,7 @@ def add_airframe(mbs, *, mass: float, inertia: float, position, angle: float, ve
         Collective thrust [N] along the body y axis (Z_q).
     """
     import exudyn as exu
-    from exudyn.itemInterface import (LoadForceVector, LoadMassProportional, LoadTorqueVector,
+    from exudyn.itemInterface import (LoadForceVector, LoadMassProportional,
                                       MarkerBodyMass, MarkerBodyRigid, NodeRigidBody2D,
                                       ObjectRigidBody2D)
 
@@ -77,8 +77,6 @@ def add_airframe(mbs, *, mass: float, inertia: float, position, angle: float, ve
     mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=body))
     mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[gravity[0], gravity[1], 0.0]))
     mk = mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[0.0, 0.0, 0.0]))
-    lf = mbs.AddLoad(LoadForceVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0]))
-    lt = mbs.AddLoad(LoadTorqueVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0]))
     lth = mbs.AddLoad(LoadForceVector(markerNumber=mk, loadVector=[0.0, thrust, 0.0], bodyFixed=True))
     del exu
-    return AirframeHandle(int(node), int(body), int(mk), int(lf), int(lt), int(lth), mass, inertia, thrust)
+    return AirframeHandle(int(node), int(body), int(mk), int(lth), mass, inertia, thrust)

@@ -49,8 +49,6 @@ class GripperHandle:
     pivot_b: tuple
     node: int = -1
     body: int = -1
-    load_force: int = -1
-    load_torque: int = -1
     spring: int = -1
     mass: float = 0.0
     com_b: tuple = (0.0, 0.0)
@@ -109,7 +107,7 @@ def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, v
     load ``|F|`` (:func:`chute_parameters`, ``GripperHandle.chute_friction_arm``); the bristle
     stiffness is the end-stop stiffness.
     """
-    from exudyn.itemInterface import (LoadForceVector, LoadMassProportional, LoadTorqueVector,
+    from exudyn.itemInterface import (LoadMassProportional,
                                       MarkerBodyMass, MarkerBodyRigid, MarkerNodeCoordinate, NodeGenericData,
                                       NodeRigidBody2D, ObjectConnectorCoordinateSpringDamperExt,
                                       ObjectJointRevolute2D, ObjectRigidBody2D)
@@ -135,9 +133,6 @@ def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, v
     body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=node, mass=w.slider_mass, inertia=j_cm))
     mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=body))
     mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[gravity[0], gravity[1], 0.0]))
-    mk = mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[0.0, 0.0, 0.0]))
-    lf = mbs.AddLoad(LoadForceVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0]))
-    lt = mbs.AddLoad(LoadTorqueVector(markerNumber=mk, loadVector=[0.0, 0.0, 0.0]))
     m_air = mbs.AddMarker(MarkerBodyRigid(bodyNumber=airframe.body, localPosition=[pivot_b[0], pivot_b[1], 0.0]))
     m_sl = mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[0.0, r_cm, 0.0]))
     mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_air, m_sl]))
@@ -153,8 +148,7 @@ def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, v
         limitStopsStiffness=w.stop_stiffness, limitStopsDamping=c_stop,
         stickingStiffness=w.stop_stiffness if mu_c > 0.0 else 0.0,
         stickingDamping=c_stop if mu_c > 0.0 else 0.0))
-    h = GripperHandle(side=side, pivot_b=pivot_b, node=int(node), body=int(body), load_force=int(lf),
-                      load_torque=int(lt), spring=int(spring), mass=w.slider_mass, com_b=com_b,
+    h = GripperHandle(side=side, pivot_b=pivot_b, node=int(node), body=int(body), spring=int(spring), mass=w.slider_mass, com_b=com_b,
                       chute_friction_arm=mu_c * r_c)
     for i, beta in enumerate(gripper.cup_angles):
         nx, ny = math.sin(beta), -math.cos(beta)

@@ -149,10 +149,7 @@ class ImpactRecord:
 
 class _Body:
     __slots__ = ("node", "i0", "rx", "ry", "rth", "x", "y", "th", "vx", "vy", "om", "fx", "fy", "m",
-                 "lf", "lt", "mass", "c", "s", "loaded")
-
-    def __init__(self):
-        self.loaded = False
+                 "mass", "c", "s")
 
 
 class _Cup:
@@ -271,17 +268,23 @@ class ImpactModel:
                                      angle=ang, velocity=vel, gravity=self.gvec,
                                      stop_damping_ratio=model.contact.pad_damping_ratio) for sd in sides]
         self.outline = outline_points(quad)
+        # the pre-step's loads on every body (fx, fy, m at the COM), one object for all
+        from cupmech.model._exu import add_generalized_forces
+
+        self._load_nodes = [self.air.node] + [gh.node for gh in self.grippers if gh.node >= 0]
+        self._load_obj = add_generalized_forces(mbs, self._load_nodes)
+        self._F = np.zeros(3 * len(self._load_nodes))
         self._add_extras(mbs)
         mbs.Assemble()
         # bodies for the pre-step
         bodies = []
         b = _Body()
-        b.node, b.lf, b.lt, b.mass = self.air.node, self.air.load_force, self.air.load_torque, m_air
+        b.node, b.mass = self.air.node, m_air
         bodies.append(b)
         for gh in self.grippers:
             if gh.node >= 0:
                 b = _Body()
-                b.node, b.lf, b.lt, b.mass = gh.node, gh.load_force, gh.load_torque, gh.mass
+                b.node, b.mass = gh.node, gh.mass
                 bodies.append(b)
         for b in bodies:
             b.i0 = int(mbs.GetNodeODE2Index(b.node))
@@ -441,18 +444,20 @@ class ImpactModel:
         f_air = _cup.suction_and_outline(B, self._G, self._S, self._cst, self._prm,
                                          np.asarray(gauge, dtype=np.float64), self._outline, self._O)
         fn_tot += f_air
-        # loads (skip unchanged zero loads)
-        setp = mbs.SetLoadParameter
         for b, row in zip(self.bodies, B.tolist()):
             b.x, b.y, b.th, b.vx, b.vy, b.om, b.fx, b.fy, b.m, b.c, b.s = row[4:]
-            if b.fx != 0.0 or b.fy != 0.0 or b.m != 0.0 or b.loaded:
-                setp(b.lf, "loadVector", [b.fx, b.fy, 0.0])
-                setp(b.lt, "loadVector", [0.0, 0.0, b.m])
-                b.loaded = b.fx != 0.0 or b.fy != 0.0 or b.m != 0.0
+        self._apply_loads(mbs)
         for ib, conn, arm in self._chutes:
             b = self.bodies[ib]
             mbs.SetObjectParameter(conn, "dynamicFrictionForce", arm * math.hypot(b.fx, b.fy))
         return self._bookkeeping(mbs, t, fn_tot, f_air, gauge, any_edge)
+
+    def _apply_loads(self, mbs):
+        """Hand the bodies' loads (``fx, fy, m`` of every :class:`_Body`) to Exudyn (one call)."""
+        F = self._F
+        for i, b in enumerate(self.bodies):
+            F[3 * i], F[3 * i + 1], F[3 * i + 2] = b.fx, b.fy, b.m
+        mbs.SetObjectParameter(self._load_obj, "forceVector", F)
 
     def _bookkeeping(self, mbs, t, fn_tot, f_air, gauge, any_edge):
         rec = self.record
@@ -620,7 +625,13 @@ class ImpactModel:
         ti.numberOfSteps = n
         ti.endTime = n * self.h
         ti.verboseMode = 0
-        ti.newton.useModifiedNewton = True
+        # the reduced model's Newton (the full model's run has its own settings): the cup, lip,
+        # stop and suction loads are explicit (pre-step), so a step's residual is nearly linear
+        # in the increment and full Newton meets the tolerance in ~1 iteration; the reused
+        # Jacobian of modified Newton lags the slider joints' rotation (4.2 iterations per step
+        # on the MD-Gripper at 1e-8, geometry/model.toml)
+        ti.newton.useModifiedNewton = solver.reduced_newton == "modified"
+        ti.newton.relativeTolerance = solver.reduced_newton_tolerance
         ti.generalizedAlpha.spectralRadius = solver.spectral_radius
         ti.stepInformation = 0
         ss.solution.file.write = False

@@ -299,20 +299,13 @@ class FullImpactModel(ImpactModel):
         if not cups:
             return
         res = self._batch.set_pressure_differences(mbs, q, dps, sel)
-        touched = set()
         for k, j in enumerate(cups):
             fx, fy, mz = (res[2 * k] + res[2 * k + 1]).tolist()
             b = self.bodies[self.cups[j].body]
             b.fx -= fx
             b.fy -= fy
             b.m -= mz - (b.x * fy - b.y * fx)
-            touched.add(self.cups[j].body)
-        setp = mbs.SetLoadParameter
-        for ib in touched:
-            b = self.bodies[ib]
-            setp(b.lf, "loadVector", [b.fx, b.fy, 0.0])
-            setp(b.lt, "loadVector", [0.0, 0.0, b.m])
-            b.loaded = True
+        self._apply_loads(mbs)
 
     # ------------------------------------------------------------------ run
     def _settings(self, t0: float, t1: float):

@@ -326,24 +326,20 @@ def test_full_does_not_depend_on_the_reduced_chamber_option():
 
 
 # ----------------------------------------------------------------------------- agreement (slow)
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "known full-model defect (eighth session): at the design file's 8 ANCF elements per lip side the full "
-    "model's solver fails on 11 of 384 points of the fresh validation sets 47/53/59 (10 Conv-Cups, 1 MD; "
-    "dv_zs -1.0 .. -1.5 m/s, |phi_e| 19-38 deg; benchmarks/results/fidelity_fresh4_e8.md): in the crash, "
-    "the holder's explicit penalty stop lets the lip root 1.7 mm below the surface while the lip lies flat "
-    "on it, and the 1.2 mm root element folds over (its free node jumps 6 mm up; Newton diverges down "
-    "to the 1e-8 s minimum step at ~9 ms). With 4 elements (2.4 mm) the same impact is a_failure/no_seal, "
-    "as in the reduced model"))
 def test_full_model_at_design_elements_survives_a_tilted_crash():
     """Seed-47 Conv-Cups #3 of the fresh validation set: a 1.5 m/s crash at 32 deg attitude error.
     The full model at the design file's element count must not fail in its solver; the 4-element
-    full model and the reduced model both give a_failure/no_seal here."""
+    full model and the reduced model both give a_failure/no_seal here. Failed up to impact-0.10.0
+    (holder stop 1 mm below the surface: the lip root sank 1.7 mm below it, the 1.2 mm root
+    element of the 8-element lip folded over and Newton diverged at ~9 ms; 11 of 384 fresh-set
+    impacts, geometry/model.toml holder_stop_depth)."""
     from cupmech import simulate_impact
 
     res = simulate_impact("conv_cups.toml", phi_s=math.radians(70.0), dv_ys=0.5273219729719933,
                           dv_zs=-1.5044810013697207, phi_e=math.radians(-32.24122277485482),
                           fidelity="full")
     assert res.outcome != "diverged", res.detail
+    assert (res.outcome, res.mode) == ("a_failure", "no_seal")
 
 
 @pytest.mark.slow

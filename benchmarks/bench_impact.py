@@ -38,13 +38,20 @@ CASES = [
 ]
 
 
-def bench(fidelity: str, gripper: str, repeats: int) -> dict:
-    from cupmech.simulate import simulate_impact
+def _design_kwargs(gripper: str) -> dict:
+    """``simulate_impact`` keyword arguments with the loaded designs of ``gripper`` (built once,
+    as study workers do, so each timed call builds only its model)."""
     from cupmech.simulate.impact import load_impact_designs
 
-    designs = load_impact_designs(gripper)
-    kw = dict(gripper=designs["gripper"], quadrotor=designs["quad"], pneumatics=designs["pneumatics"],
-              surface=designs["surface"], model=designs["model"])
+    d = load_impact_designs(gripper)
+    return dict(gripper=d["gripper"], quadrotor=d["quad"], pneumatics=d["pneumatics"], surface=d["surface"],
+                model=d["model"])
+
+
+def bench(fidelity: str, gripper: str, repeats: int) -> dict:
+    from cupmech.simulate import simulate_impact
+
+    kw = _design_kwargs(gripper)
     t0 = time.perf_counter()
     simulate_impact(**kw, phi_s=1.2, dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, fidelity=fidelity)  # warm-up
     first = time.perf_counter() - t0
@@ -81,13 +88,10 @@ def _serve() -> None:
     """Worker of ``--paired``: warm up, then run one reduced impact per request line
     ``"<gripper> <case index>"`` on stdin and answer its wall time [ms] (and outcome)."""
     from cupmech.simulate import simulate_impact
-    from cupmech.simulate.impact import load_impact_designs
 
     kws = {}
     for g in ("md_gripper.toml", "conv_cups.toml"):
-        d = load_impact_designs(g)
-        kws[g] = dict(gripper=d["gripper"], quadrotor=d["quad"], pneumatics=d["pneumatics"], surface=d["surface"],
-                      model=d["model"])
+        kws[g] = _design_kwargs(g)
         simulate_impact(**kws[g], phi_s=1.2, dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, fidelity="reduced")
     print("ready", flush=True)
     for line in sys.stdin:

@@ -106,18 +106,15 @@ def write_markdown(path: Path, res: dict) -> None:
         lines.append(f"| {name} | {_pct(g['reduced_vs_fine'])} | {_pct(g['reduced_vs_coarse'])} | "
                      f"{_pct(g['coarse_vs_fine'])} | {_pct(g['reduced_vs_fine_where_references_agree'])} | "
                      f"{g['split_points']}: {g['reduced_sides_with_fine']} / {g['reduced_sides_with_coarse']} |")
-    lines += ["", "## Points where the two references differ", "",
-              "| seed | gripper | # | dv_zs | dv_ys | phi_e [deg] | fine | coarse | reduced |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in res["split_rows"]:
-        lines.append(f"| {r['seed']} | {r['gripper']} | {r['index']} | {r['dv_zs']:.3f} | {r['dv_ys']:.3f} | "
-                     f"{r['phi_e_deg']:.1f} | {r['fine']}/{r['fine_mode']} | {r['coarse']}/{r['coarse_mode']} | "
-                     f"{r['reduced']}/{r['reduced_mode']} |")
-    lines += ["", "## Reduced-model disagreements with the fine reference", "",
-              "| seed | gripper | # | dv_zs | dv_ys | phi_e [deg] | fine | coarse | reduced |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in res["reduced_errors_vs_fine"]:
-        lines.append(f"| {r['seed']} | {r['gripper']} | {r['index']} | {r['dv_zs']:.3f} | {r['dv_ys']:.3f} | "
-                     f"{r['phi_e_deg']:.1f} | {r['fine']}/{r['fine_mode']} | {r['coarse']}/{r['coarse_mode']} | "
-                     f"{r['reduced']}/{r['reduced_mode']} |")
+    for title, key in (("Points where the two references differ", "split_rows"),
+                       ("Reduced-model disagreements with the fine reference", "reduced_errors_vs_fine")):
+        lines += ["", f"## {title}", "",
+                  "| seed | gripper | # | dv_zs | dv_ys | phi_e [deg] | fine | coarse | reduced |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for r in res[key]:
+            lines.append(f"| {r['seed']} | {r['gripper']} | {r['index']} | {r['dv_zs']:.3f} | {r['dv_ys']:.3f} | "
+                         f"{r['phi_e_deg']:.1f} | {r['fine']}/{r['fine_mode']} | {r['coarse']}/{r['coarse_mode']} | "
+                         f"{r['reduced']}/{r['reduced_mode']} |")
     Path(path).write_text("\n".join(lines) + "\n")
 
 

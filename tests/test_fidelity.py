@@ -325,7 +325,6 @@ def test_full_does_not_depend_on_the_reduced_chamber_option():
     assert out[0][1:] == pytest.approx(out[1][1:], rel=1e-9)
 
 
-# ----------------------------------------------------------------------------- agreement (slow)
 def test_full_model_at_design_elements_survives_a_tilted_crash():
     """Seed-47 Conv-Cups #3 of the fresh validation set: a 1.5 m/s crash at 32 deg attitude error.
     The full model at the design file's element count must not fail in its solver; the 4-element
@@ -342,6 +341,7 @@ def test_full_model_at_design_elements_survives_a_tilted_crash():
     assert (res.outcome, res.mode) == ("a_failure", "no_seal")
 
 
+# ----------------------------------------------------------------------------- agreement (slow)
 @pytest.mark.slow
 def test_agreement_reduced_reproduces_full_on_validation_subset():
     """Issue 3: the reduced model reproduces the full model's outcome on >= 97 % of impacts

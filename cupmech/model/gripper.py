@@ -148,8 +148,8 @@ def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, v
         limitStopsStiffness=w.stop_stiffness, limitStopsDamping=c_stop,
         stickingStiffness=w.stop_stiffness if mu_c > 0.0 else 0.0,
         stickingDamping=c_stop if mu_c > 0.0 else 0.0))
-    h = GripperHandle(side=side, pivot_b=pivot_b, node=int(node), body=int(body), spring=int(spring), mass=w.slider_mass, com_b=com_b,
-                      chute_friction_arm=mu_c * r_c)
+    h = GripperHandle(side=side, pivot_b=pivot_b, node=int(node), body=int(body), spring=int(spring),
+                      mass=w.slider_mass, com_b=com_b, chute_friction_arm=mu_c * r_c)
     for i, beta in enumerate(gripper.cup_angles):
         nx, ny = math.sin(beta), -math.cos(beta)
         # mouth centre relative to the slider COM (which is r_cm below the pivot)

@@ -271,9 +271,9 @@ class ImpactModel:
         # the pre-step's loads on every body (fx, fy, m at the COM), one object for all
         from cupmech.model._exu import add_generalized_forces
 
-        self._load_nodes = [self.air.node] + [gh.node for gh in self.grippers if gh.node >= 0]
-        self._load_obj = add_generalized_forces(mbs, self._load_nodes)
-        self._F = np.zeros(3 * len(self._load_nodes))
+        load_nodes = [self.air.node] + [gh.node for gh in self.grippers if gh.node >= 0]
+        self._load_obj = add_generalized_forces(mbs, load_nodes)
+        self._F = np.zeros(3 * len(load_nodes))
         self._add_extras(mbs)
         mbs.Assemble()
         # bodies for the pre-step

@@ -207,30 +207,31 @@ def _full_model(gripper="conv_cups.toml", **kw):
 
 
 def test_full_timed_network_integrates_elapsed_time_once():
-    """The pneumatics wrapper advances by the time since its last call: a retried step (same
-    start time) and the first call integrate nothing, a halved step integrates half."""
+    """The pneumatics wrapper advances by the time since its last advance: a retried step (same
+    start time) and the first call integrate nothing, a halved step integrates half; the gauges
+    are those of the last advance."""
     from cupmech.model.impact_full import _TimedNetwork
 
     class Net:
         n = 1
 
         def __init__(self):
-            self.calls = []
-
-        def advance(self, dt, volumes, gaps, leaks):
-            self.calls.append(dt)
-            return [-float(len(self.calls))]
+            self._gauge = np.zeros(1)
 
         def line_gauge(self):
             return -1.0
 
     net = Net()
     w = _TimedNetwork(net)
+    steps = []
     for t in (0.0, 1e-4, 1e-4, 1.5e-4, 2.5e-4):
-        w.t_now = t
-        g = w.advance(1e-4, [1e-6], [0.0], [0.0])
-    assert net.calls == pytest.approx([1e-4, 0.5e-4, 1e-4])
-    assert g == [-3.0] and w.chamber_gauges() == [-3.0] and w.line_gauge() == -1.0
+        dt = w.elapsed(t)
+        if dt > 0.0:
+            steps.append(dt)                     # what the pre-step kernel integrates
+            net._gauge[0] = -float(len(steps))
+        w.done(dt)
+    assert steps == pytest.approx([1e-4, 0.5e-4, 1e-4])
+    assert w.chamber_gauges() == [-3.0] and w.line_gauge() == -1.0
 
 
 def test_full_builds_lips_only_near_the_surface_and_keeps_the_mass():
@@ -285,7 +286,8 @@ def test_full_chamber_is_based_on_its_new_lips_and_sealed_at_their_volume():
     orig = m._bookkeeping
     known = set(m._vol_based)
 
-    def bk(mbs, t, fn_tot, f_air, gauge, any_edge):
+    def bk(mbs, t):
+        gauge = m.pneu.chamber_gauges()
         for j in m._vol_based - known:
             seen["pre"].append(abs(gauge[j]))
             known.add(j)
@@ -293,7 +295,7 @@ def test_full_chamber_is_based_on_its_new_lips_and_sealed_at_their_volume():
             if m._S[j, C.S_SEALED]:
                 seen.setdefault(j, m._vols[j])        # at sealing
                 seen["sealed"].append(m._vols[j])
-        return orig(mbs, t, fn_tot, f_air, gauge, any_edge)
+        return orig(mbs, t)
 
     m._bookkeeping = bk
     m.run()

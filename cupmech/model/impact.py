@@ -20,10 +20,12 @@ end stop added energy and changed fast MD impacts from held to peeled at the pro
 with the predictor the outcome at 2e-4 s agrees with 5e-5 s on 128 of 128 fidelity points (115
 without) and the peak force and the minimum pressure are within 1 % of the converged values;
 quantities driven by the trigger gap converge at first order. The
-pre-step is two compiled kernels over float64 arrays (:func:`cupmech.model.cup.cups_step` before
-the pneumatic step, :func:`cupmech.model.cup.suction_and_outline` after it; the cups' states
-are rows of one array, viewed by :class:`~cupmech.model.cup.CupState`) and the loads handed to
-Exudyn: about 25 us of Python and kernels per step against Exudyn's own ~10-17 us.
+pre-step is one compiled kernel over float64 arrays (:func:`prestep_kernel`: the cups'
+contacts of :func:`cupmech.model.cup.cups_step`, the pneumatic step, the suction and airframe
+outline of :func:`cupmech.model.cup.suction_and_outline`, the loads vector and the reductions
+the bookkeeping needs; the cups' states are rows of one array, viewed by
+:class:`~cupmech.model.cup.CupState`), the loads handed to Exudyn in one call and a few
+comparisons in Python (the bookkeeping).
 
 Pneumatics: one model for both fidelities, the shared vacuum line of
 :class:`cupmech.model.pneumatics.PneumaticNetwork` (implicit, compressible orifices with choking,
@@ -47,6 +49,8 @@ from cupmech.model.airframe import add_airframe, gravity_in_surface_frame, outli
 from cupmech.model import cup as _cup
 from cupmech.model.cup import CupState, cup_constants
 from cupmech.model.gripper import add_gripper, gripper_sides, slider_com_geometry
+from cupmech.model._jit import njit
+from cupmech.model import pneumatics as _pn
 
 __all__ = ["ImpactSetup", "ImpactRecord", "ImpactModel", "FullImpactModel", "hold_check", "STANDOFF",
            "VENT_LIFT"]
@@ -148,8 +152,9 @@ class ImpactRecord:
 
 
 class _Body:
-    __slots__ = ("node", "i0", "rx", "ry", "rth", "x", "y", "th", "vx", "vy", "om", "fx", "fy", "m",
-                 "mass", "c", "s")
+    """A body of the pre-step: Exudyn node, ODE2 index, reference coordinates, mass. Its state
+    and loads of the step are its row of ``ImpactModel._B`` (``cupmech.model.cup.B_*``)."""
+    __slots__ = ("node", "i0", "rx", "ry", "rth", "mass")
 
 
 class _Cup:
@@ -166,46 +171,98 @@ class _Cup:
         return float(self.state.s[_cup.S_CY])
 
 
-class _NetworkAdapter:
-    """A :class:`~cupmech.model.pneumatics.PneumaticNetwork` behind the impact model's
-    pneumatics calls, with the lip check valve of ``vent_area`` [m^2] switched on in the
-    network itself (kept for models that build their own network; the default
-    :meth:`ImpactModel._make_pneumatics` returns the network directly).
+#: entries of the pre-step kernel's output vector (:func:`prestep_kernel`)
+(O_FN_TOT, O_F_AIR, O_ANY_EDGE, O_MIN_GAUGE, O_MAX_DELTA, O_SEALED_MASK, O_ADHESION, O_SLIDER_REL,
+ O_VX, O_VY, O_MIN_GAP, O_PN_ITER) = range(12)
+N_OUT = 12
 
-    ``step(dt, volumes, volume_rates, gaps, leak_areas)`` and ``advance(dt, volumes, gaps,
-    leak_areas)`` both take the chamber volumes at the end of the step [m^3] (``volume_rates``
-    is ignored: the network's implicit step carries the gas mass over the volume change).
+
+@njit
+def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol,
+                   pn_par, pn_m, pn_vol, pn_mdot, pn_wk, pn_iw, pn_gauge, pn_dpg, pn_dv, dt, rebase,
+                   outline, O, F, out):
+    """One pre-step of the impact model (kernel): cups, pneumatics, suction, loads, reductions.
+
+    In this order: the cup contacts of :func:`cupmech.model.cup.cups_step` (bodies ``B`` from
+    ``q``, ``v``; pneumatic inputs ``vols``, ``gaps``, ``leaks``, ``dvol``); with ``rebase`` each
+    chamber re-based to ambient pressure at its first volume (as
+    :meth:`~cupmech.model.pneumatics.PneumaticNetwork.reset_chamber`); one backward-Euler step
+    of ``dt`` [s] of the network whose arrays are ``pn_*`` (as
+    :meth:`~cupmech.model.pneumatics.PneumaticNetwork.advance`, skipped when ``dt <= 0``: the
+    gauges ``pn_gauge`` stay); the suction and the airframe outline of
+    :func:`cupmech.model.cup.suction_and_outline`; the bodies' loads into ``F`` (``fx, fy, m``
+    per body row); and in ``out`` (``O_*``) the total normal force [N], the outline's share [N],
+    whether a lip edge touches, the lowest chamber gauge [Pa], the widest trigger gap [m], the
+    sealed cups as a bit mask (bit j = cup j), the adhesion ``sum -p_j A`` of the sealed cups
+    below ambient [N], the largest slider angle relative to the airframe [rad], the airframe's
+    velocity [m/s], the lowest lip edge gap [m] and the network's Newton iterations.
+
+    Returns 0; 1 when a body state is not finite (nothing after the bodies is evaluated), 2 when
+    the pneumatic Newton iteration diverged, 3 when the pneumatic inputs are short.
     """
-
-    def __init__(self, net, vent_area):
-        self.net = net
-        if vent_area > net.vent_area:
-            net.vent_area = float(vent_area)
-        self._g = [0.0] * net.n
-
-    def advance(self, dt, volumes, gaps, leak_areas):
-        self._g = self.net.advance(dt, volumes, gaps, leak_areas)
-        return self._g
-
-    def step(self, dt, volumes, volume_rates, gaps, leak_areas):
-        return self.advance(dt, volumes, gaps, leak_areas)
-
-    def chamber_gauges(self):
-        return self._g
-
-    def chamber_gauge(self):
-        return self._g
-
-    def line_gauge(self):
-        return self.net.line_gauge()
-
-    def plenum_gauge(self):
-        return self.net.line_gauge()
-
-
-def bodies_vy(model) -> float:
-    """Normal velocity [m/s] of the airframe COM (surface frame)."""
-    return model.bodies[0].vy
+    status, fn_tot, any_edge = _cup.cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol)
+    if status != 0:
+        return 1
+    n = G.shape[0]
+    if rebase:
+        RT, pa = pn_par[_pn._P_RT], pn_par[_pn._P_PA]
+        for j in range(n):
+            pn_vol[j + 1] = vols[j]
+            pn_m[j + 1] = pa * vols[j] / RT
+            pn_mdot[j + 1] = 0.0
+    it = 0
+    if dt > 0.0:
+        it = _pn._step_kernel(pn_par, pn_m, pn_vol, pn_mdot, vols, gaps, leaks, dt, _pn.ADVANCE_TOL,
+                              _pn.ADVANCE_MAX_ITER, _pn.ADVANCE_V_MIN, pn_wk, pn_iw, pn_gauge, pn_dpg, pn_dv)
+        if it == -2:
+            return 3
+        if it < 0:
+            return 2
+    f_air = _cup.suction_and_outline(B, G, S, cst, prm, pn_gauge, outline, O)
+    for i in range(B.shape[0]):
+        F[3 * i] = B[i, _cup.B_FX]
+        F[3 * i + 1] = B[i, _cup.B_FY]
+        F[3 * i + 2] = B[i, _cup.B_M]
+    area = cst[_cup._C_MOUTH]
+    g_min = 0.0
+    d_max = -math.inf
+    gap_min = math.inf
+    mask = 0
+    adhesion = 0.0
+    for j in range(n):
+        s = S[j]
+        gp = pn_gauge[j]
+        if gp < g_min:
+            g_min = gp
+        if s[_cup.S_DELTA] > d_max:
+            d_max = s[_cup.S_DELTA]
+        if s[_cup.S_GAP0] < gap_min:
+            gap_min = s[_cup.S_GAP0]
+        if s[_cup.S_GAP1] < gap_min:
+            gap_min = s[_cup.S_GAP1]
+        if s[_cup.S_SEALED] != 0.0:
+            mask |= 1 << j
+            if gp < 0.0:
+                adhesion -= gp * area
+    rel = 0.0
+    th0 = B[0, _cup.B_TH]
+    for i in range(1, B.shape[0]):
+        r = abs(B[i, _cup.B_TH] - th0)
+        if r > rel:
+            rel = r
+    out[O_FN_TOT] = fn_tot + f_air
+    out[O_F_AIR] = f_air
+    out[O_ANY_EDGE] = 1.0 if any_edge else 0.0
+    out[O_MIN_GAUGE] = g_min
+    out[O_MAX_DELTA] = d_max
+    out[O_SEALED_MASK] = mask
+    out[O_ADHESION] = adhesion
+    out[O_SLIDER_REL] = rel
+    out[O_VX] = B[0, _cup.B_VX]
+    out[O_VY] = B[0, _cup.B_VY]
+    out[O_MIN_GAP] = gap_min
+    out[O_PN_ITER] = it
+    return 0
 
 
 class ImpactModel:
@@ -356,7 +413,11 @@ class ImpactModel:
             self._dvol = np.zeros((n, 1))
         self._outline = np.array(self.outline, dtype=np.float64).reshape(-1, 2)
         self._O = np.zeros((len(self.outline), 2))      # outline contacts' (anchor, active)
-        self._prev_sealed = set()
+        self._prev_mask = 0                  # sealed cups of the previous step (bit mask)
+        self._mask_names = {}
+        self._out = np.zeros(N_OUT)          # the pre-step kernel's reductions (O_*)
+        # the network whose arrays the pre-step kernel advances (the full model wraps it)
+        self._net = getattr(self.pneu, "net", self.pneu)
         self._peak_done = False
         self._t_rest = None
         self._cup_names = [cu.name for cu in self.cups]
@@ -420,67 +481,74 @@ class ImpactModel:
             self.record.diverged_reason = f"pre-step: {type(exc).__name__}: {exc}"
             return False
 
+    def _pneumatic_dt(self, t: float) -> float:
+        """Time [s] by which the pre-step at ``t`` advances the pneumatics (the step; the full
+        model: the time elapsed since its last advance, 0 for a retried step)."""
+        return self.h
+
+    def _pneumatics_done(self, dt: float) -> None:
+        """After the pre-step kernel advanced the network by ``dt`` [s]."""
+        net = self._net
+        net.time += dt
+        net.last_iterations = int(self._out[O_PN_ITER])
+
     def _step(self, mbs, t):
         sd = mbs.systemData
-        rec = self.record
-        h = self.h
-        B = self._B
-        status, fn_tot, any_edge = _cup.cups_step(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), B, self._G,
-                                                  self._S, self._cst, self._tab_d, self._tab_p, self._prm,
-                                                  self._vols, self._gaps, self._leaks, self._dvol)
-        if status:
+        net = self._net
+        dt = self._pneumatic_dt(t)
+        # lip-section chambers start at ambient pressure at their own first volume (it depends
+        # on the cup's pose; the network was built with the undeformed cap): re-based by the
+        # first step's kernel (_rebase)
+        code = prestep_kernel(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), self._B, self._G, self._S,
+                              self._cst, self._tab_d, self._tab_p, self._prm, self._vols, self._gaps, self._leaks,
+                              self._dvol, net._par, net._m, net._vol, net._mdot, net._wk, net._iw, net._gauge,
+                              net._dpg, net._dv, dt, self._rebase, self._outline, self._O, self._F, self._out)
+        if code:
+            rec = self.record
             rec.diverged = True
-            rec.diverged_reason = "non-finite state"
+            rec.diverged_reason = ("non-finite state" if code == 1 else
+                                   "pre-step: RuntimeError: PneumaticNetwork.step: Newton diverged" if code == 2 else
+                                   "pre-step: pneumatic inputs short")
             return False
-        if self._rebase:
-            # lip-section chambers: each starts at ambient pressure at its own first volume (it
-            # depends on the cup's pose; the network was built with the undeformed cap)
-            for j in range(len(self.cups)):
-                self.pneu.reset_chamber(j, float(self._vols[j]))
-            self._rebase = False
-        # pneumatics, then the suction (the vacuum loads the lips from the next step on) and
-        # the airframe outline
-        gauge = self.pneu.advance(h, self._vols, self._gaps, self._leaks)
-        f_air = _cup.suction_and_outline(B, self._G, self._S, self._cst, self._prm,
-                                         np.asarray(gauge, dtype=np.float64), self._outline, self._O)
-        fn_tot += f_air
-        for b, row in zip(self.bodies, B.tolist()):
-            b.x, b.y, b.th, b.vx, b.vy, b.om, b.fx, b.fy, b.m, b.c, b.s = row[4:]
-        self._apply_loads(mbs)
+        self._rebase = False
+        self._pneumatics_done(dt)
+        mbs.SetObjectParameter(self._load_obj, "forceVector", self._F)
+        B = self._B
         for ib, conn, arm in self._chutes:
-            b = self.bodies[ib]
-            mbs.SetObjectParameter(conn, "dynamicFrictionForce", arm * math.hypot(b.fx, b.fy))
-        return self._bookkeeping(mbs, t, fn_tot, f_air, gauge, any_edge)
+            mbs.SetObjectParameter(conn, "dynamicFrictionForce", arm * math.hypot(B[ib, _cup.B_FX], B[ib, _cup.B_FY]))
+        return self._bookkeeping(mbs, t)
 
     def _apply_loads(self, mbs):
-        """Hand the bodies' loads (``fx, fy, m`` of every :class:`_Body`) to Exudyn (one call)."""
-        F = self._F
-        for i, b in enumerate(self.bodies):
-            F[3 * i], F[3 * i + 1], F[3 * i + 2] = b.fx, b.fy, b.m
-        mbs.SetObjectParameter(self._load_obj, "forceVector", F)
+        """Hand the bodies' loads (``fx, fy, m`` of every row of ``_B``) to Exudyn (one call)."""
+        B = self._B
+        self._F[:] = B[:, _cup.B_FX:_cup.B_M + 1].ravel()
+        mbs.SetObjectParameter(self._load_obj, "forceVector", self._F)
 
-    def _bookkeeping(self, mbs, t, fn_tot, f_air, gauge, any_edge):
+    def _sealed_names(self, mask: int) -> list:
+        """Names of the cups whose bit is set in ``mask`` (cup order), cached per mask."""
+        names = self._mask_names.get(mask)
+        if names is None:
+            names = self._mask_names[mask] = [nm for j, nm in enumerate(self._cup_names) if mask >> j & 1]
+        return names
+
+    def _bookkeeping(self, mbs, t):
         rec = self.record
         rec.steps += 1
         rec.t_end = t
-        cc = self.cc
+        (fn_tot, f_air, any_edge, g_min, d_max, mask, adhesion, rel, vx, vy, gap_min,
+         _) = self._out.tolist()
         # impact peak: from the first contact to the end of the compression (the airframe's
         # normal velocity turns non-negative), i.e. the maximum-compression force
         if not self._peak_done:
             if fn_tot > rec.peak_normal_force:
                 rec.peak_normal_force = fn_tot
-            if rec.t_contact is not None and bodies_vy(self) >= 0.0:
+            if rec.t_contact is not None and vy >= 0.0:
                 self._peak_done = True
-        for gp in gauge:
-            if gp < rec.min_pressure:
-                rec.min_pressure = gp
-        bodies = self.bodies
-        a = bodies[0]
-        for b in bodies[1:]:
-            rel = abs(b.th - a.th)
-            if rel > rec.slider_angle_max:
-                rec.slider_angle_max = rel
-        in_contact = fn_tot > 0.0 or any_edge
+        if g_min < rec.min_pressure:
+            rec.min_pressure = g_min
+        if rel > rec.slider_angle_max:
+            rec.slider_angle_max = rel
+        in_contact = fn_tot > 0.0 or any_edge != 0.0
         if in_contact and rec.t_contact is None:
             rec.t_contact = t
         if f_air > 0.0:
@@ -493,37 +561,28 @@ class ImpactModel:
                     rec.t_collision = t
             elif rec.t_lean is None:
                 rec.t_lean = t
-        adhesion = 0.0
-        sealed_names = []
-        thr = cc.gap_threshold
-        area = cc.mouth_area
-        S = self._S
-        if rec.t_activation is None and S[:, _cup.S_DELTA].max() >= thr:
+        if rec.t_activation is None and d_max >= self.cc.gap_threshold:
             rec.t_activation = t
-        for name, sealed, gp in zip(self._cup_names, S[:, _cup.S_SEALED].tolist(), gauge):
-            if sealed:
-                sealed_names.append(name)
+        mask = int(mask)
+        sealed_names = self._sealed_names(mask)
+        if mask != self._prev_mask:
+            # seals made (first seal, cups ever sealed) and lost since the previous step
+            for name in sealed_names:
                 if name not in rec.ever_sealed:
                     rec.ever_sealed.append(name)
-                if rec.t_seal is None:
-                    rec.t_seal = t
-                if gp < 0.0:
-                    adhesion -= gp * area
-        # seal losses (a cup sealed at the previous step and not now)
-        prev = self._prev_sealed
-        if prev or sealed_names:
-            now = set(sealed_names)
-            for name in prev - now:
-                rec.seal_losses.append((t, name, a.vx, a.vy))
-            self._prev_sealed = now
+            if mask and rec.t_seal is None:
+                rec.t_seal = t
+            for name in self._sealed_names(self._prev_mask & ~mask):
+                rec.seal_losses.append((t, name, vx, vy))
+            self._prev_mask = mask
         if self.s.record:
-            self._record_history(t, fn_tot, gauge)
-        ok = bool(sealed_names) and hold_check(adhesion, self._mu, self.weight, self.s.phi_s)
+            self._record_history(t, fn_tot, self._net._gauge.tolist())
+        ok = mask != 0 and hold_check(adhesion, self._mu, self.weight, self.s.phi_s)
         if rec.t_perch is None and ok:
             rec.t_perch = t
             rec.perch_cup = ",".join(sealed_names)
             mbs.SetLoadParameter(self.air.load_thrust, "loadVector", [0.0, 0.0, 0.0])
-        speed = math.hypot(a.vx, a.vy)
+        speed = math.hypot(vx, vy)
         rec.final_adhesion = adhesion
         rec.final_speed = speed
         rec.sealed_cups_end = sealed_names
@@ -547,12 +606,11 @@ class ImpactModel:
                     return False
             # (an unsealed cup that left the surface after the perch ends the run only through
             # the general separation test below: the airframe may be rotating onto another cup)
-        if rec.t_contact is not None and not in_contact and a.vy > 0.0:
-            low = min(min(cu.state.gap_edge) for cu in self.cups)
-            if low > 5e-3:
+        if rec.t_contact is not None and not in_contact and vy > 0.0:
+            if gap_min > 5e-3:
                 rec.separated = True
                 return False
-        if rec.t_contact is None and a.vy > 0.0:
+        if rec.t_contact is None and vy > 0.0:
             rec.never_contacted = True
             return False
         return True
@@ -561,10 +619,10 @@ class ImpactModel:
         """Moment [N m] of the contact and suction loads on slider body ``i`` (``bodies[i]``,
         i >= 1) about the virtual pivot, counter-clockwise positive (positive rolls the cups
         towards +tilt), from the loads of the current step."""
-        b = self.bodies[i]
+        _, _, _, _, _, _, _, _, _, _, fx, fy, m, c, sn = self._B[i].tolist()
         r_cm = self._r_cm
-        rpx, rpy = -b.s * r_cm, b.c * r_cm      # pivot - COM = R(theta) (0, r_cm)
-        return b.m - (rpx * b.fy - rpy * b.fx)
+        rpx, rpy = -sn * r_cm, c * r_cm      # pivot - COM = R(theta) (0, r_cm)
+        return m - (rpx * fy - rpy * fx)
 
     def _record_history(self, t, fn_tot, gauge):
         rec = self.record
@@ -580,14 +638,15 @@ class ImpactModel:
             for i in range(1, len(self.bodies)):
                 for k in ("", ":pivot_torque", ":fx", ":fy"):
                     hst[f"slider{i}{k}"] = []
-        a = self.bodies[0]
+        B = self._B
+        a = B[0].tolist()
         hst["t"].append(t)
-        hst["y"].append(a.x)
-        hst["z"].append(a.y)
-        hst["phi"].append(a.th)
-        hst["vy"].append(a.vx)
-        hst["vz"].append(a.vy)
-        hst["omega"].append(a.om)
+        hst["y"].append(a[_cup.B_X])
+        hst["z"].append(a[_cup.B_Y])
+        hst["phi"].append(a[_cup.B_TH])
+        hst["vy"].append(a[_cup.B_VX])
+        hst["vz"].append(a[_cup.B_VY])
+        hst["omega"].append(a[_cup.B_OM])
         hst["normal_force"].append(fn_tot)
         hst["plenum_gauge"].append(self.pneu.line_gauge())
         for j, (cu, gp) in enumerate(zip(self.cups, gauge)):
@@ -605,11 +664,11 @@ class ImpactModel:
             for k, i in _CUP_HISTORY_ROW:
                 hst[f"{cu.name}:{k}"].append(float(row[i]))
         for i in range(1, len(self.bodies)):
-            b = self.bodies[i]
-            hst[f"slider{i}"].append(b.th - a.th)
+            b = B[i].tolist()
+            hst[f"slider{i}"].append(b[_cup.B_TH] - a[_cup.B_TH])
             hst[f"slider{i}:pivot_torque"].append(self.pivot_torque(i))
-            hst[f"slider{i}:fx"].append(b.fx)
-            hst[f"slider{i}:fy"].append(b.fy)
+            hst[f"slider{i}:fx"].append(b[_cup.B_FX])
+            hst[f"slider{i}:fy"].append(b[_cup.B_FY])
 
     # ------------------------------------------------------------------ run
     def run(self) -> ImpactRecord:

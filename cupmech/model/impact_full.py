@@ -52,21 +52,21 @@ import math
 
 import numpy as np
 
+from cupmech.model import cup as _cup
 from cupmech.model.impact import ImpactModel
 
 __all__ = ["FullImpactModel"]
 
 
 class _TimedNetwork:
-    """The impact model's pneumatics, advanced by the time that really elapsed since the last
-    call (``t_now`` is set by the model before each pre-step) instead of the nominal step.
+    """The full model's clock on the impact model's pneumatics: the network is advanced by the
+    time that really elapsed since its last advance instead of the nominal step.
 
-    Wraps the base model's network (``advance(dt, volumes, gaps, leak_areas) -> gauges``,
-    end-of-step volumes; :meth:`ImpactModel._make_pneumatics`) and offers both call styles of
-    the impact pre-step (``advance`` and the older ``step(dt, volumes, volume_rates, gaps,
-    leak_areas)``) and the read-outs ``chamber_gauges``/``chamber_gauge``, ``line_gauge``/
-    ``plenum_gauge``. A call at the time of the previous one (a step that Exudyn retries after
-    a Newton failure) returns the same gauges without integrating again.
+    Wraps the base model's network (:meth:`ImpactModel._make_pneumatics`), which the pre-step
+    kernel advances on its own arrays: :meth:`elapsed` gives the time to advance by at a
+    pre-step (0 for a step that Exudyn retries after a Newton failure: the same gauges, nothing
+    integrated again), :meth:`done` takes the network's gauges after it. Read-outs
+    ``chamber_gauges``/``chamber_gauge``, ``line_gauge``/``plenum_gauge``.
     """
 
     def __init__(self, net):
@@ -76,15 +76,19 @@ class _TimedNetwork:
         self.t_done = 0.0
         self._g = [0.0] * net.n
 
-    def advance(self, dt, volumes, gaps, leak_areas):
-        d = self.t_now - self.t_done
-        if d > 1e-15:
-            self._g = [float(x) for x in self.net.advance(d, volumes, gaps, leak_areas)]
-            self.t_done = self.t_now
-        return self._g
+    def elapsed(self, t: float) -> float:
+        """Time [s] from the last advance to ``t`` (set as ``t_now``); 0 when it is not
+        positive (a step that Exudyn retries at the same time)."""
+        self.t_now = t
+        d = t - self.t_done
+        return d if d > 1e-15 else 0.0
 
-    def step(self, dt, volumes, volume_rates, gaps, leak_areas):
-        return self.advance(dt, volumes, gaps, leak_areas)
+    def done(self, dt: float) -> None:
+        """The network was advanced by ``dt`` [s] to ``t_now`` (by the impact pre-step's kernel,
+        on the network's own arrays): take its gauges."""
+        if dt > 0.0:
+            self._g = self.net._gauge.tolist()
+            self.t_done = self.t_now
 
     def chamber_gauges(self):
         return self._g
@@ -274,7 +278,6 @@ class FullImpactModel(ImpactModel):
                 res = batch.last_resultants
                 self.cups[j].state.set_lip_readout(gap[2 * k], gap[2 * k + 1], v, fn[2 * k] + fn[2 * k + 1],
                                                    [(fn[i], res[i, 0], res[i, 2]) for i in (2 * k, 2 * k + 1)])
-        self.pneu.t_now = t
         ok = super()._step(mbs, t)
         if batch is not None:
             self._lip_suction(mbs, q)
@@ -299,13 +302,22 @@ class FullImpactModel(ImpactModel):
         if not cups:
             return
         res = self._batch.set_pressure_differences(mbs, q, dps, sel)
+        B = self._B
         for k, j in enumerate(cups):
             fx, fy, mz = (res[2 * k] + res[2 * k + 1]).tolist()
-            b = self.bodies[self.cups[j].body]
-            b.fx -= fx
-            b.fy -= fy
-            b.m -= mz - (b.x * fy - b.y * fx)
+            b = B[self.cups[j].body]
+            b[_cup.B_FX] -= fx
+            b[_cup.B_FY] -= fy
+            b[_cup.B_M] -= mz - (b[_cup.B_X] * fy - b[_cup.B_Y] * fx)
         self._apply_loads(mbs)
+
+    def _pneumatic_dt(self, t: float) -> float:
+        # the time that really elapsed since the last advance (0 for a step Exudyn retries)
+        return self.pneu.elapsed(t)
+
+    def _pneumatics_done(self, dt: float) -> None:
+        super()._pneumatics_done(dt)
+        self.pneu.done(dt)
 
     # ------------------------------------------------------------------ run
     def _settings(self, t0: float, t1: float):

@@ -211,6 +211,12 @@ _P_VACMAX = 8       #: pump shut-off vacuum [Pa]
 _P_PUMP = 9         #: pump running (1.0) or off (0.0)
 _N_PAR = 10
 
+#: the fast step's (:meth:`PneumaticNetwork.advance`, the impact pre-step's) relative Newton
+#: tolerance of the pressures [1], line iterations and volume floor [m^3]
+ADVANCE_TOL = 1e-7
+ADVANCE_MAX_ITER = 30
+ADVANCE_V_MIN = 1e-12
+
 # Columns of the per-step work array ``PneumaticNetwork._wk`` (float64, (n + 1, _N_WK)). Rows
 # 0..k-1 of the first columns hold the k chambers with an open trigger (chamber index in
 # ``_iw[j]``), _W_MNEW the new masses (rows 0..n: line, chambers), _W_VN the end-of-step
@@ -563,7 +569,8 @@ class PneumaticNetwork:
         self.time += dt
         return self.pressures
 
-    def advance(self, dt: float, volumes, gaps, leak_areas, *, tol: float = 1e-7, max_iter: int = 30) -> list:
+    def advance(self, dt: float, volumes, gaps, leak_areas, *, tol: float = ADVANCE_TOL,
+                max_iter: int = ADVANCE_MAX_ITER) -> list:
         """Fast step (the impact pre-step path): one backward-Euler step of ``dt`` [s].
 
         Same equations and solver as :meth:`step` with one sub-step, but the inputs are
@@ -594,7 +601,7 @@ class PneumaticNetwork:
         """
         f64 = np.float64   # float64 arrays pass through without a copy
         self._implicit_euler(dt, np.asarray(volumes, dtype=f64), np.asarray(gaps, dtype=f64),
-                             np.asarray(leak_areas, dtype=f64), tol, max_iter, 1e-12)
+                             np.asarray(leak_areas, dtype=f64), tol, max_iter, ADVANCE_V_MIN)
         self.time += dt
         return self._gauge.tolist()
 

@@ -306,6 +306,10 @@ class ModelSolver(_Section):
     reduced_newton: Literal["full", "modified"] = "full"
     #: relative residual reduction at which the reduced model's Newton iteration stops
     reduced_newton_tolerance: Q("1", gt=0, le=1e-3) = 1.0e-6
+    #: the MD-Gripper's chute end stops in the reduced model: "exudyn" (the limit stops of
+    #: Exudyn's CoordinateSpringDamperExt, implicit) or "explicit" (the same spring-damper law
+    #: in the pre-step kernel, a plain spring-damper connector in Exudyn); geometry/model.toml
+    reduced_chute_stops: Literal["exudyn", "explicit"] = "explicit"
 
 
 class ModelReducedLip(_Section):

@@ -55,6 +55,9 @@ class GripperHandle:
     mounts: list = field(default_factory=list)
     #: chute Coulomb friction torque per newton of slider load, ``mu_c r_c`` [N m/N] (0: none)
     chute_friction_arm: float = 0.0
+    #: chute end stops left to the caller (``explicit_stops``): ``(k [N m/rad], c [N m s/rad],
+    #: lower, upper [rad])`` of the slider angle relative to the airframe; None: in Exudyn
+    stops: tuple | None = None
 
 
 def gripper_sides(quad) -> tuple[float, ...]:
@@ -93,7 +96,7 @@ def chute_parameters(gripper) -> tuple[float, float]:
 
 
 def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, velocity, gravity,
-                stop_damping_ratio: float = 0.0):
+                stop_damping_ratio: float = 0.0, explicit_stops: bool = False):
     """Add one gripper at ``y_q = side * d_l2``; return a :class:`GripperHandle`.
 
     ``position``, ``angle``, ``velocity``: initial airframe COM state in the surface frame; the
@@ -106,10 +109,16 @@ def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, v
     dynamic friction torque every step to ``mu_c r_c |F|`` with the slider's current contact
     load ``|F|`` (:func:`chute_parameters`, ``GripperHandle.chute_friction_arm``); the bristle
     stiffness is the end-stop stiffness.
+
+    ``explicit_stops`` (a frictionless chute only): the return spring is a plain
+    ``ObjectConnectorCoordinateSpringDamper`` and the end stops' law is returned in
+    ``GripperHandle.stops`` for the caller to apply (the reduced impact model's pre-step
+    kernel); with chute friction the bristle connector is kept.
     """
     from exudyn.itemInterface import (LoadMassProportional,
                                       MarkerBodyMass, MarkerBodyRigid, MarkerNodeCoordinate, NodeGenericData,
-                                      NodeRigidBody2D, ObjectConnectorCoordinateSpringDamperExt,
+                                      NodeRigidBody2D, ObjectConnectorCoordinateSpringDamper,
+                                      ObjectConnectorCoordinateSpringDamperExt,
                                       ObjectJointRevolute2D, ObjectRigidBody2D)
 
     g = quad.geometry
@@ -138,18 +147,24 @@ def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, v
     mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_air, m_sl]))
     c0 = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=airframe.node, coordinate=2))
     c1 = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=2))
-    # data node: contact/limit-stop state of the connector (required with limit stops)
-    dnode = mbs.AddNode(NodeGenericData(numberOfDataCoordinates=3, initialCoordinates=[0.0, 0.0, 0.0]))
     c_stop = 2.0 * stop_damping_ratio * math.sqrt(w.stop_stiffness * w.slider_inertia)
     mu_c, r_c = chute_parameters(gripper)
-    spring = mbs.AddObject(ObjectConnectorCoordinateSpringDamperExt(
-        markerNumbers=[c0, c1], nodeNumber=dnode, stiffness=w.rotational_stiffness, damping=w.chute_damping,
-        useLimitStops=True, limitStopsUpper=w.travel, limitStopsLower=-w.travel,
-        limitStopsStiffness=w.stop_stiffness, limitStopsDamping=c_stop,
-        stickingStiffness=w.stop_stiffness if mu_c > 0.0 else 0.0,
-        stickingDamping=c_stop if mu_c > 0.0 else 0.0))
+    stops = None
+    if explicit_stops and mu_c == 0.0:
+        spring = mbs.AddObject(ObjectConnectorCoordinateSpringDamper(
+            markerNumbers=[c0, c1], stiffness=w.rotational_stiffness, damping=w.chute_damping))
+        stops = (w.stop_stiffness, c_stop, -w.travel, w.travel)
+    else:
+        # data node: contact/limit-stop state of the connector (required with limit stops)
+        dnode = mbs.AddNode(NodeGenericData(numberOfDataCoordinates=3, initialCoordinates=[0.0, 0.0, 0.0]))
+        spring = mbs.AddObject(ObjectConnectorCoordinateSpringDamperExt(
+            markerNumbers=[c0, c1], nodeNumber=dnode, stiffness=w.rotational_stiffness, damping=w.chute_damping,
+            useLimitStops=True, limitStopsUpper=w.travel, limitStopsLower=-w.travel,
+            limitStopsStiffness=w.stop_stiffness, limitStopsDamping=c_stop,
+            stickingStiffness=w.stop_stiffness if mu_c > 0.0 else 0.0,
+            stickingDamping=c_stop if mu_c > 0.0 else 0.0))
     h = GripperHandle(side=side, pivot_b=pivot_b, node=int(node), body=int(body), spring=int(spring),
-                      mass=w.slider_mass, com_b=com_b, chute_friction_arm=mu_c * r_c)
+                      mass=w.slider_mass, com_b=com_b, chute_friction_arm=mu_c * r_c, stops=stops)
     for i, beta in enumerate(gripper.cup_angles):
         nx, ny = math.sin(beta), -math.cos(beta)
         # mouth centre relative to the slider COM (which is r_cm below the pivot)

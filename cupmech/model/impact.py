@@ -180,7 +180,7 @@ N_OUT = 12
 @njit
 def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol,
                    pn_par, pn_m, pn_vol, pn_mdot, pn_wk, pn_iw, pn_gauge, pn_dpg, pn_dv, dt, rebase,
-                   outline, O, F, out):
+                   outline, O, stops, F, out):
     """One pre-step of the impact model (kernel): cups, pneumatics, suction, loads, reductions.
 
     In this order: the cup contacts of :func:`cupmech.model.cup.cups_step` (bodies ``B`` from
@@ -190,8 +190,11 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvo
     of ``dt`` [s] of the network whose arrays are ``pn_*`` (as
     :meth:`~cupmech.model.pneumatics.PneumaticNetwork.advance`, skipped when ``dt <= 0``: the
     gauges ``pn_gauge`` stay); the suction and the airframe outline of
-    :func:`cupmech.model.cup.suction_and_outline`; the bodies' loads into ``F`` (``fx, fy, m``
-    per body row); and in ``out`` (``O_*``) the total normal force [N], the outline's share [N],
+    :func:`cupmech.model.cup.suction_and_outline`; the chute end stops of ``stops`` (per body
+    row ``k, c, lower, upper``: the torque ``k (q - s) + c v`` of the slider angle ``q``
+    relative to the airframe beyond a stop ``s``, its rate ``v``; Exudyn's
+    CoordinateSpringDamperExt law, at the predicted end state; into column 4); the bodies'
+    loads into ``F`` (``fx, fy, m`` per body row, the stop torques included); and in ``out`` (``O_*``) the total normal force [N], the outline's share [N],
     whether a lip edge touches, the lowest chamber gauge [Pa], the widest trigger gap [m], the
     sealed cups as a bit mask (bit j = cup j), the adhesion ``sum -p_j A`` of the sealed cups
     below ambient [N], the largest slider angle relative to the airframe [rad], the airframe's
@@ -219,10 +222,8 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvo
         if it < 0:
             return 2
     f_air = _cup.suction_and_outline(B, G, S, cst, prm, pn_gauge, outline, O)
-    for i in range(B.shape[0]):
-        F[3 * i] = B[i, _cup.B_FX]
-        F[3 * i + 1] = B[i, _cup.B_FY]
-        F[3 * i + 2] = B[i, _cup.B_M]
+    chute_stops(B, stops)
+    loads_vector(B, stops, F)
     area = cst[_cup._C_MOUTH]
     g_min = 0.0
     d_max = -math.inf
@@ -263,6 +264,35 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvo
     out[O_MIN_GAP] = gap_min
     out[O_PN_ITER] = it
     return 0
+
+
+@njit
+def chute_stops(B, stops):
+    """The chute end-stop torques [N m] of the body rows ``B`` into ``stops[:, 4]`` (see
+    :func:`prestep_kernel`); positive turns the slider back (negative about its axis)."""
+    th0, om0 = B[0, _cup.B_TH], B[0, _cup.B_OM]
+    for i in range(1, B.shape[0]):
+        k = stops[i, 0]
+        tau = 0.0
+        if k > 0.0:
+            q = B[i, _cup.B_TH] - th0
+            v = B[i, _cup.B_OM] - om0
+            if q > stops[i, 3]:
+                tau = k * (q - stops[i, 3]) + stops[i, 1] * v
+            elif q < stops[i, 2]:
+                tau = k * (q - stops[i, 2]) + stops[i, 1] * v
+        stops[i, 4] = tau
+
+
+@njit
+def loads_vector(B, stops, F):
+    """Exudyn's loads vector ``F`` (``fx, fy, m`` per body row) from the rows' loads and the
+    chute end-stop torques ``stops[:, 4]`` (on the slider and, opposite, on the airframe)."""
+    for i in range(B.shape[0]):
+        F[3 * i] = B[i, _cup.B_FX]
+        F[3 * i + 1] = B[i, _cup.B_FY]
+        F[3 * i + 2] = B[i, _cup.B_M] - stops[i, 4]
+        F[2] += stops[i, 4]
 
 
 class ImpactModel:
@@ -323,7 +353,10 @@ class ImpactModel:
                                 velocity=vel, gravity=self.gvec, thrust=thrust)
         self.grippers = [add_gripper(mbs, gripper=grip, quad=quad, side=sd, airframe=self.air, position=pos,
                                      angle=ang, velocity=vel, gravity=self.gvec,
-                                     stop_damping_ratio=model.contact.pad_damping_ratio) for sd in sides]
+                                     stop_damping_ratio=model.contact.pad_damping_ratio,
+                                     explicit_stops=(s.fidelity == "reduced"
+                                                     and model.solver.reduced_chute_stops == "explicit"))
+                         for sd in sides]
         self.outline = outline_points(quad)
         # the pre-step's loads on every body (fx, fy, m at the COM), one object for all
         from cupmech.model._exu import add_generalized_forces
@@ -348,6 +381,15 @@ class ImpactModel:
             ref = mbs.GetNodeOutput(b.node, exu.OutputVariableType.Coordinates, exu.ConfigurationType.Reference)
             b.rx, b.ry, b.rth = float(ref[0]), float(ref[1]), float(ref[2])
         self.bodies = bodies
+        # chute end stops applied by the pre-step kernel (model.solver.reduced_chute_stops):
+        # per body row (k, c, lower, upper, torque of the step), k = 0: none
+        self._stops = np.zeros((len(bodies), 5))
+        ib = 1
+        for gh in self.grippers:
+            if gh.node >= 0:
+                if gh.stops is not None:
+                    self._stops[ib, :4] = gh.stops
+                ib += 1
         self.cups = []
         ib = 1
         # far cups' chamber volume as the step kernel evaluates it: the lip-section cap, or the
@@ -502,7 +544,8 @@ class ImpactModel:
         code = prestep_kernel(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), self._B, self._G, self._S,
                               self._cst, self._tab_d, self._tab_p, self._prm, self._vols, self._gaps, self._leaks,
                               self._dvol, net._par, net._m, net._vol, net._mdot, net._wk, net._iw, net._gauge,
-                              net._dpg, net._dv, dt, self._rebase, self._outline, self._O, self._F, self._out)
+                              net._dpg, net._dv, dt, self._rebase, self._outline, self._O, self._stops, self._F,
+                              self._out)
         if code:
             rec = self.record
             rec.diverged = True
@@ -519,9 +562,9 @@ class ImpactModel:
         return self._bookkeeping(mbs, t)
 
     def _apply_loads(self, mbs):
-        """Hand the bodies' loads (``fx, fy, m`` of every row of ``_B``) to Exudyn (one call)."""
-        B = self._B
-        self._F[:] = B[:, _cup.B_FX:_cup.B_M + 1].ravel()
+        """Hand the bodies' loads (``fx, fy, m`` of every row of ``_B``, the chute end stops'
+        torques of the step) to Exudyn (one call)."""
+        loads_vector(self._B, self._stops, self._F)
         mbs.SetObjectParameter(self._load_obj, "forceVector", self._F)
 
     def _sealed_names(self, mask: int) -> list:

@@ -310,6 +310,11 @@ class ModelSolver(_Section):
     #: Exudyn's CoordinateSpringDamperExt, implicit) or "explicit" (the same spring-damper law
     #: in the pre-step kernel, a plain spring-damper connector in Exudyn); geometry/model.toml
     reduced_chute_stops: Literal["exudyn", "explicit"] = "explicit"
+    #: the reduced model's Newton Jacobian: "exact" or "no_connector_derivative" (the
+    #: derivative of the joints' and connectors' own Jacobians neglected, Exudyn's
+    #: numericalDifferentiation.jacobianConnectorDerivative = False; the residual, hence the
+    #: solution, is unchanged); geometry/model.toml
+    reduced_jacobian: Literal["exact", "no_connector_derivative"] = "no_connector_derivative"
 
 
 class ModelReducedLip(_Section):

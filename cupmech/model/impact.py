@@ -734,6 +734,7 @@ class ImpactModel:
         # on the MD-Gripper at 1e-8, geometry/model.toml)
         ti.newton.useModifiedNewton = solver.reduced_newton == "modified"
         ti.newton.relativeTolerance = solver.reduced_newton_tolerance
+        ti.newton.numericalDifferentiation.jacobianConnectorDerivative = solver.reduced_jacobian == "exact"
         ti.generalizedAlpha.spectralRadius = solver.spectral_radius
         ti.stepInformation = 0
         ss.solution.file.write = False

@@ -431,6 +431,15 @@ def test_contact_states_transitions_closed_form():
     # penetrating but leaving faster than the spring pushes (k p + d p_dot < 0): out of contact
     a, s, x_a, n = _states([0.01, off - 1e-5], [0.0, 0.1], 1, 0, -0.01)
     assert (a[0], s[0], n) == (0.0, 0.0, 1)
+    # touching while sliding: the stick force at the point is the damper's, d_t v_t (v_t = -vx);
+    # F_n = 2.4 N, mu F_n = 0.72 N. At 0.5 m/s: -2 N, beyond it: starts slipping (its reaction
+    # the sign of that force, as a sticking point that breaks away); at 0.1 m/s: -0.4 N, sticks
+    a, s, x_a, n = _states([0.01, off - 1e-4], [0.5, -0.1], 0, 0, 0.0)
+    assert (a[0], s[0], n) == (1.0, -1.0, 1) and x_a[0] == pytest.approx(-0.01)
+    a, s, x_a, n = _states([0.01, off - 1e-4], [-0.5, -0.1], 0, 0, 0.0)
+    assert (a[0], s[0]) == (1.0, 1.0)
+    a, s, x_a, n = _states([0.01, off - 1e-4], [0.1, -0.1], 0, 0, 0.0)
+    assert (a[0], s[0], n) == (1.0, 0.0, 1)
 
 
 def test_contact_active_set_force_equals_switching_law_on_consistent_set():

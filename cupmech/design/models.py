@@ -341,6 +341,10 @@ class ModelReducedLip(_Section):
     #: with chamber_volume = "lip_section": the share of the ANCF lips' static collapse under the
     #: vacuum (lip table volume_ratio) that the chamber follows (0: none; geometry/model.toml)
     chamber_collapse: Q("1", ge=0, le=1) = 0.0
+    #: leak height of a lip edge out of reach of the surface: "rest" = its rest face (the
+    #: vacuum's steepening ignored), "steepened" = the face of the lip steepened by the vacuum
+    #: to its free equilibrium (lip table reach_m; geometry/model.toml)
+    free_edge_gap: Literal["rest", "steepened"] = "steepened"
 
 
 class ModelParams(_Design):

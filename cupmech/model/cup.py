@@ -202,6 +202,7 @@ class CupConstants:
     se_shape: tuple = ()
     tab_la: tuple = ()
     tab_lr: tuple = ()
+    free_steep: bool = False
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -281,6 +282,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         tab_vr=_collapse_rows(tab[5], collapse) if (tab and collapse > 0.0) else (),
         vol_section=rl.chamber_volume == "lip_section",
         p_centre=rl.pressure_centre,
+        free_steep=rl.free_edge_gap == "steepened",
     )
     if rl.law == "ancf_table" and rl.hysteresis == "ancf_return":
         rn, rls, rs = lip_return_branch(rl.table)
@@ -538,7 +540,8 @@ _C_P_CENTRE = 45
 _C_RET_ROW, _C_RET_STICK = 46, 47
 _C_SE_ROW, _C_SE_NA, _C_SE_ND, _C_SE_HMAX = 48, 49, 50, 51
 _C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 52, 53, 54, 55
-_N_C = 56
+_C_FREE_STEEP = 56
+_N_C = 57
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -590,6 +593,7 @@ def pack_constants(c: CupConstants):
     v[_C_HAS_TDV] = 1.0 if c.tab_vr else 0.0
     v[_C_VOL_SECTION] = 1.0 if c.vol_section else 0.0
     v[_C_P_CENTRE] = c.p_centre
+    v[_C_FREE_STEEP] = 1.0 if c.free_steep else 0.0
     if c.sw_c:
         v[_C_SW_W], v[_C_SW_Z] = c.sw_omega, c.sw_zeta
         v[_C_SW_UU], v[_C_SW_UN], v[_C_SW_NU], v[_C_SW_NN] = c.sw_c
@@ -1120,6 +1124,22 @@ def _swing_touch(s, k, au, an, deficit):
 
 
 @njit
+def _steep_face_height(cst, Cy, nx, ny, k, b):
+    """Height [m] above the surface y = 0 of the outer face at lip edge ``k``'s tip when the
+    lip is turned by ``b`` [rad] about its PRB pivot (``b < 0``: steepened by the vacuum, the
+    free equilibrium of :func:`_free_angle`); ``b = 0`` gives the rest face height."""
+    sg = 1.0 if k == 0 else -1.0
+    usy = sg * nx                      # u = (-ny, nx): its height component is nx
+    sa0, ca0 = cst[_C_SIN_A0], cst[_C_COS_A0]
+    rho = cst[_C_RHO]
+    ry = Cy - cst[_C_H_L] * ny + cst[_C_R0] * usy
+    ey = sa0 * usy + ca0 * ny
+    fy = ca0 * usy - sa0 * ny
+    py = ry + (cst[_C_L] - rho) * ey - cst[_C_TIP_OFF]
+    return py + rho * (ey * math.cos(b) + fy * math.sin(b))
+
+
+@njit
 def _free_edge(s, k, h, au, an, rough):
     """Lip edge ``k`` off the contact law at the height ``h`` [m] of its (rest or steepened) face:
     its swing added, a swing reaching the surface touching it (:func:`_swing_touch`); sets the
@@ -1189,8 +1209,14 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         if vol_section:
             s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_free, b_free)
         _release_contacts(s)
-        e0 = _free_edge(s, 0, t0p, uy, ny, rough)
-        e1 = _free_edge(s, 1, t0m, -uy, ny, rough)
+        h0, h1 = t0p, t0m
+        if cst[_C_FREE_STEEP] != 0.0 and b_free < 0.0:
+            # the leak under a free edge is the vacuum-steepened lip's (model.reduced_lip
+            # .free_edge_gap = "steepened"), as the ANCF lip's lowest point
+            h0 = _steep_face_height(cst, Cy, nx, ny, 0, b_free)
+            h1 = _steep_face_height(cst, Cy, nx, ny, 1, b_free)
+        e0 = _free_edge(s, 0, h0, uy, ny, rough)
+        e1 = _free_edge(s, 1, h1, -uy, ny, rough)
         s[S_SEALED] = 1.0 if (e0 and e1) else 0.0
         s[S_F_TRIG] = s[S_DELTA] = s[S_F_NORMAL] = 0.0
         s[S_FN_EDGE0] = s[S_FN_EDGE1] = 0.0
@@ -1214,7 +1240,10 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         elif t0y >= reach_p and not (se_on and prev_on and t0y < cst[_C_SE_HMAX]):
             s[ia + 1] = 0.0
             s[S_RET_ON0 + k] = 0.0
-            _free_edge(s, k, t0y, sg * uy, ny, rough)
+            h_f = t0y
+            if cst[_C_FREE_STEEP] != 0.0 and b_free < 0.0:
+                h_f = _steep_face_height(cst, Cy, nx, ny, k, b_free)
+            _free_edge(s, k, h_f, sg * uy, ny, rough)
         else:
             rx = Cx + r0 * usx - h_l * nx
             ex = sa0 * usx + ca0 * nx

@@ -293,7 +293,11 @@ def update_contact_states(x, v, plane_point, plane_normal, plane_velocity, flags
     * contact: ``a = [p > 0 and k p + d p_dot > 0]`` (penetrating and not leaving faster than
       the spring pushes: exactly where the switching law of :func:`plane_contact_force` gives a
       force);
-    * a point coming into contact sticks at its current tangential position;
+    * a point coming into contact sticks at its current tangential position, unless its stick
+      force there, the damper's ``d_t v_t`` (the anchor at the point), already exceeds ``mu F_n``:
+      then it starts in slip in the direction of that force's reaction (Coulomb at the first
+      touch too; until impact-0.11.1 a point touching while sliding started in stick, and its
+      damper pushed it sideways by up to 10x the Coulomb limit for that step);
     * stick -> slip when ``|k_t (x_t - x_a) + d_t v_t| > mu F_n``, slipping in the direction
       of that force's reaction (the force is then capped at ``mu F_n``);
     * slip -> stick when ``s v_t < v_stick`` (the point has stopped sliding, or moves against
@@ -321,9 +325,9 @@ def update_contact_states(x, v, plane_point, plane_normal, plane_velocity, flags
     sg = np.where(new, 0.0, sg)
     cont = (a > 0.0) & (a0 > 0.0)
     fn = np.maximum(fn_lin, 0.0)
-    # stick -> slip
+    # stick -> slip (a new point: its anchor is at the point, the damper alone)
     spring = stick_stiffness * (xt - anc) + stick_damping * vt
-    to_slip = cont & (s0 == 0.0) & (np.abs(spring) > mu * fn)
+    to_slip = ((cont & (s0 == 0.0)) | new) & (np.abs(spring) > mu * fn)
     sg = np.where(to_slip, np.sign(spring), sg)
     # slip -> stick
     vs = STICK_VELOCITY if stick_velocity is None else float(stick_velocity)

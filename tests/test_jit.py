@@ -52,3 +52,33 @@ def test_compiled_and_python_kernels_give_the_same_impact():
         assert jit[k] == pytest.approx(py[k], rel=1e-9), k
     assert jit["outcome"] == "success"
     assert math.isfinite(jit["min_pressure_Pa"]) and jit["min_pressure_Pa"] < -10e3
+
+
+def test_every_compiled_module_is_in_the_cache_key():
+    """Modules that use ``njit`` are hashed into the cache key (a stale callee is never run)."""
+    from pathlib import Path
+
+    from cupmech.model import _jit
+
+    here = Path(_jit.__file__).parent
+    users = {p.name for p in here.glob("*.py") if "@njit" in p.read_text() or p.name == "_jit.py"}
+    assert users <= set(_jit.KERNEL_MODULES)
+
+
+def test_cache_with_a_stale_stamp_is_emptied(tmp_path, monkeypatch):
+    from cupmech.model import _jit
+
+    monkeypatch.setattr(_jit, "_checked", set())
+    kept = tmp_path / "other.f-1.py311.nbi"
+    stale = [tmp_path / "cup._evaluate-1.py311.nbi", tmp_path / "impact.prestep_kernel-2.py311.1.nbc"]
+    for f in stale + [kept]:
+        f.write_text("x")
+    (tmp_path / _jit._STAMP).write_text("0" * 64)
+    _jit._validate_cache(str(tmp_path))
+    assert not any(f.exists() for f in stale) and kept.exists()
+    assert (tmp_path / _jit._STAMP).read_text().strip() == _jit.kernel_source_hash()
+    # a matching stamp leaves the cache alone (checked once per process and directory)
+    monkeypatch.setattr(_jit, "_checked", set())
+    stale[0].write_text("x")
+    _jit._validate_cache(str(tmp_path))
+    assert stale[0].exists()

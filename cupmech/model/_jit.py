@@ -11,13 +11,28 @@ Compiled code is cached on disk next to the sources (``cache=True``, ``__pycache
 the first process on a machine pays the compilation (measured: 10 s before the first impact);
 later processes load it (< 1 s with the imports). Where the package directory is read-only, set
 ``NUMBA_CACHE_DIR`` to a writable one, or every process compiles again.
+
+Numba keys a cached kernel on its own source file only: a cached caller (``prestep_kernel`` in
+``impact.py``) is *not* recompiled when a callee in another module (``cup.py``,
+``pneumatics.py``) changes, and would silently run the old callee. So the cache is keyed here on
+a SHA-256 of all kernel modules (:data:`KERNEL_MODULES`): at the first decoration in a process,
+before any kernel has run, a cache whose stamp does not match the sources is emptied and
+restamped (tests/test_jit.py).
 """
 
 from __future__ import annotations
 
+import glob
+import hashlib
 import os
 
-__all__ = ["njit", "JIT_ENABLED"]
+__all__ = ["njit", "JIT_ENABLED", "KERNEL_MODULES", "kernel_source_hash"]
+
+#: the modules (in this package directory) whose functions are compiled by :func:`njit`
+KERNEL_MODULES = ("cup.py", "pneumatics.py", "impact.py", "_jit.py")
+
+_STAMP = "cupmech-kernels.sha256"
+_checked: set = set()
 
 
 def _numba_njit():
@@ -36,8 +51,55 @@ _NJIT = _numba_njit()
 JIT_ENABLED = _NJIT is not None
 
 
+def kernel_source_hash() -> str:
+    """SHA-256 (hex) of the sources of :data:`KERNEL_MODULES`, in that order."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    h = hashlib.sha256()
+    for name in KERNEL_MODULES:
+        h.update(name.encode())
+        with open(os.path.join(here, name), "rb") as f:
+            h.update(f.read())
+    return h.hexdigest()
+
+
+def _validate_cache(cache_path: str) -> None:
+    """Empty the kernels' cache in ``cache_path`` unless it is stamped with the current sources."""
+    if cache_path in _checked:
+        return
+    _checked.add(cache_path)
+    digest = kernel_source_hash()
+    stamp = os.path.join(cache_path, _STAMP)
+    try:
+        with open(stamp) as f:
+            if f.read().strip() == digest:
+                return
+    except OSError:
+        pass
+    try:
+        for name in KERNEL_MODULES:
+            stem = os.path.splitext(name)[0]
+            for ext in ("nbi", "nbc"):
+                for old in glob.glob(os.path.join(cache_path, f"{stem}.*.{ext}")):
+                    os.remove(old)
+        os.makedirs(cache_path, exist_ok=True)
+        tmp = f"{stamp}.{os.getpid()}"
+        with open(tmp, "w") as f:
+            f.write(digest + "\n")
+        os.replace(tmp, stamp)
+    except OSError:  # read-only cache: Numba cannot write there either and compiles in memory
+        pass
+
+
 def njit(fn):
-    """Compile ``fn`` with ``numba.njit(cache=True, fastmath=False)`` when available, else return it."""
+    """Compile ``fn`` with ``numba.njit(cache=True, fastmath=False)`` when available, else return it.
+
+    The on-disk cache is validated against :func:`kernel_source_hash` before the first kernel of
+    the process is decorated (compilation itself is lazy, at the first call).
+    """
     if _NJIT is None:
         return fn
-    return _NJIT(cache=True, nogil=True)(fn)
+    disp = _NJIT(cache=True, nogil=True)(fn)
+    cache_path = getattr(getattr(disp, "_cache", None), "_cache_path", None)
+    if cache_path:
+        _validate_cache(cache_path)
+    return disp

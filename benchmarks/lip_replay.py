@@ -131,7 +131,8 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
     t = z["t"]
     tab = lip_table()
     vr_d, vr_dp, vr = np.asarray(tab[0]), np.asarray(tab[3]), np.asarray(tab[5]) if tab[5] else None
-    out = {"samples": [], "edges": [], "openings": [], "volumes": [], "seal_steps": 0, "seal_mismatch": 0}
+    out = {"samples": [], "edges": [], "openings": [], "volumes": [], "tangential": [], "seal_steps": 0,
+           "seal_mismatch": 0}
     for cup in z["cups"]:
         B = z[f"c_{cup}"]
         cx, cy, tl, gauge, sealed = B[:, 0], B[:, 1], B[:, 2], B[:, 3], B[:, 4] > 0.5
@@ -149,7 +150,7 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
                 continue
             dp = max(-gauge[i], 0.0)
             st.dp = dp
-            _, _, m, fn = evaluate_cup(c, st, cx[i], cy[i], math.sin(tl[i]), -math.cos(tl[i]), cx[i], cy[i],
+            fx_r, _, m, fn = evaluate_cup(c, st, cx[i], cy[i], math.sin(tl[i]), -math.cos(tl[i]), cx[i], cy[i],
                                        (cx[i] - cx[i - 1]) / dt, (cy[i] - cy[i - 1]) / dt, (tl[i] - tl[i - 1]) / dt,
                                        mu, kt, ct, 0.0, rough, dt)
             s = st.s
@@ -173,6 +174,10 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
                 out["seal_mismatch"] += int(not st.sealed)
                 if f_full > 1.0 or fn > 1.0:
                     out["samples"].append((fn, f_full, m, m_full))
+                    # tangential: the lips' x-force on the cup and its share of the Coulomb limit
+                    fx_f = fx_p[i] + fx_m[i]
+                    out["tangential"].append((fx_r, fx_f, abs(fx_r) / max(mu * fn, 1e-9),
+                                              abs(fx_f) / max(mu * f_full, 1e-9), (cx[i] - cx[i - 1]) / dt))
                 if abs(math.degrees(tl[i])) > 3.0 and st.sealed and min(fn_p[i], fn_m[i]) > 0.5:
                     # full side +1 is the reduced edge 0; lever arms about the axis
                     xp = (m0_p[i] - cx[i] * fn_p[i]) / fn_p[i]
@@ -212,6 +217,17 @@ def summarize(results) -> dict:
         out["moment_Nmm"] = {"full_abs_mean": float(1e3 * np.abs(S[:, 3]).mean()), "err_mean": float(1e3 * dM.mean()),
                              "err_rms": float(1e3 * np.sqrt((dM ** 2).mean())),
                              "ratio_median": float(np.median(S[big, 2] / S[big, 3])) if big.any() else None}
+    T = np.array([x for r in results for x in r.get("tangential", [])]) if any(r.get("tangential") for r in results) \
+        else np.zeros((0, 5))
+    if len(T):
+        dT = T[:, 0] - T[:, 1]
+        slide = np.abs(T[:, 4]) > 0.05          # the cup sliding faster than 5 cm/s on the surface
+        q = lambda a: [float(np.percentile(a, x)) for x in (10, 50, 90)] if len(a) else None      # noqa: E731
+        out["tangential_N"] = {"full_abs_mean": float(np.abs(T[:, 1]).mean()), "err_mean": float(dT.mean()),
+                               "err_rms": float(np.sqrt((dT ** 2).mean())),
+                               "coulomb_share_reduced_p10_50_90": q(T[:, 2]), "coulomb_share_full_p10_50_90": q(T[:, 3]),
+                               "sliding_coulomb_share_reduced_p10_50_90": q(T[slide, 2]),
+                               "sliding_coulomb_share_full_p10_50_90": q(T[slide, 3]), "sliding_steps": int(slide.sum())}
     bands = []
     for a, b in ((3, 10), (10, 20), (20, 40)):
         m = (E[:, 0] >= a) & (E[:, 0] < b) if len(E) else np.zeros(0, bool)
@@ -245,6 +261,15 @@ def _text(s: dict, label: str) -> str:
         lines.append(f"- lip normal force: error mean {f['err_mean']:+.2f} N, rms {f['err_rms']:.2f} N (full mean {f['full_mean']:.1f} N)")
         lines.append(f"- lip moment about the mouth centre: error mean {m['err_mean']:+.1f} N mm, rms {m['err_rms']:.1f} N mm "
                      f"(full |M| mean {m['full_abs_mean']:.1f}); median ratio reduced/full {m['ratio_median']:.2f}")
+    if "tangential_N" in s:
+        t = s["tangential_N"]
+        cr, cf = t["coulomb_share_reduced_p10_50_90"], t["coulomb_share_full_p10_50_90"]
+        sr, sf = t["sliding_coulomb_share_reduced_p10_50_90"], t["sliding_coulomb_share_full_p10_50_90"]
+        lines.append(f"- lip tangential force: error mean {t['err_mean']:+.2f} N, rms {t['err_rms']:.2f} N (full |F_t| mean "
+                     f"{t['full_abs_mean']:.2f} N); share of the Coulomb limit |F_t| / (mu F_n), median (10-90 %): reduced "
+                     f"{cr[1]:.2f} ({cr[0]:.2f}-{cr[2]:.2f}), full {cf[1]:.2f} ({cf[0]:.2f}-{cf[2]:.2f})"
+                     + (f"; while the cup slides (> 5 cm/s, {t['sliding_steps']} steps): reduced {sr[1]:.2f}, full {sf[1]:.2f}"
+                        if sr else ""))
     if "chamber" in s:
         v, g = s["chamber"]["volume_ratio_p10_50_90"], s["chamber"]["growth_ratio_p10_50_90"]
         lines.append(f"- chamber while both sealed: volume reduced/full {v[1]:.2f} (10-90 %: {v[0]:.2f}-{v[2]:.2f}); "

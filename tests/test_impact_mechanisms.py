@@ -117,12 +117,18 @@ def test_closed_form_table_lip_carries_its_pressure_share(ct):
     assert st.fn_edge == pytest.approx([expect, expect], rel=1e-9)
 
 
-def test_closed_form_vacuum_pulls_a_free_edge_to_the_surface(ct):
+def test_closed_form_vacuum_pulls_a_free_edge_to_the_surface():
     """A lip edge whose rest face is short of the surface seals under vacuum if the free,
     vacuum-loaded lip reaches past it: the reach is the ANCF lip's (table ``reach_m`` at the
     chamber vacuum), taken as the PRB steepening ``rho (cos(a0 + b) - cos a0) = reach`` (at
-    most rho (1 - cos a0), the link along the axis; 20 kPa stays below)."""
+    most rho (1 - cos a0), the link along the axis; 20 kPa stays below). With
+    ``model.reduced_lip.sealed_edge = "free_reach"`` (the default) the
+    pressure share falls linearly to 0 at that reach; ``"ancf_pull"`` is tests/test_lip_release.py."""
     from cupmech.model.cup import _interp
+
+    m = cupmech.load_model_params()
+    m = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"sealed_edge": "free_reach"})})
+    ct = cup_constants(cupmech.load_cup(), m, m_ref=M_REF)
 
     dp = 20e3
     reach = _interp(ct.tab_dp, ct.tab_e, dp)

@@ -66,7 +66,7 @@ def test_closed_form_sealed_edge_lets_go_at_the_tabulated_height(beta_deg, dp):
     assert h_open[i][j] <= h <= h_open[i][j] + 2 * step
     # without the law, the free lip's reach decides: at high vacuum it caps at the lip parallel to
     # the axis, short of the ANCF edge's opening height at these angles
-    h_free, _ = reduced_sealed_edge_pull(beta_deg, dp)
+    h_free, _ = reduced_sealed_edge_pull(beta_deg, dp, model=_model(sealed_edge="free_reach"))
     assert h_free != pytest.approx(h, abs=5 * step)
 
 
@@ -102,7 +102,7 @@ def test_validation_sealed_edge_against_the_ancf_lip_off_the_grid():
     go within 0.3 mm (six ANCF pull steps) of the ANCF edge, where the free-reach law is further off."""
     h_full, _ = sealed_edge_pull(30.0, 50e3)
     h_red, _ = reduced_sealed_edge_pull(30.0, 50e3, model=_model(sealed_edge="ancf_pull"))
-    h_free, _ = reduced_sealed_edge_pull(30.0, 50e3)
+    h_free, _ = reduced_sealed_edge_pull(30.0, 50e3, model=_model(sealed_edge="free_reach"))
     assert abs(h_red - h_full) < 0.3e-3, (h_red, h_full)
     assert abs(h_red - h_full) < abs(h_free - h_full), (h_red, h_free, h_full)
 

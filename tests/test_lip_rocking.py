@@ -81,20 +81,17 @@ def test_validation_rocking_moment_of_a_sealed_cup_near_the_ancf_lips(rocked):
     """A cup sealed at 1 mm compression and held at 60 kPa, rocked about the surface point on
     its axis. The ANCF lips carry the vacuum share spread along the lip from the edge inwards
     (its force centroid 12.1-12.9 mm from the axis at 40 kPa, the reduced tip 15.2-16.5 mm);
-    with the share at the middle of its strip the reduced moment comes within 36 % of the ANCF's
+    with the share at the middle of its strip the reduced moment comes within 35 % of the ANCF's
     at 10-25 deg (the remaining excess: the reduced low edge's force rises faster with the tilt,
     its table holds the aligned cup's law), against 28-63 % too stiff with the whole force at the
-    edge; the tilt at which the high edge opens stays within 5 deg (ANCF 30-35 deg). Measured:
-    1.24 / 1.35 / 1.18 / 1.04 at 10 / 15 / 20 / 25 deg with the sealed high edge's ANCF pull-off
-    law (``sealed_edge = "ancf_pull"``, the default since impact-0.13.0), which opens it at 35 deg
-    as the ANCF lips do; 1.22 / 1.31 / 1.17 / 1.04 and 30 deg with ``"free_reach"`` before."""
+    edge; the tilt at which the high edge opens stays within 5 deg (ANCF 30-35 deg)."""
     full, red, edge = rocked["full"], rocked["reduced"], rocked["reduced_at_edge"]
     fm = dict(zip(full["tilt_deg"], full["moment_Nm"]))
     for tilt in (10.0, 15.0, 20.0, 25.0):
         i = red["tilt_deg"].index(tilt)
         ratio = red["moment_Nm"][i] / fm[tilt]
         ratio_edge = edge["moment_Nm"][edge["tilt_deg"].index(tilt)] / fm[tilt]
-        assert 0.9 <= ratio <= 1.36, (tilt, ratio)
+        assert 0.9 <= ratio <= 1.35, (tilt, ratio)
         assert ratio < ratio_edge, (tilt, ratio, ratio_edge)
 
     def opening(r):

@@ -210,9 +210,7 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvo
     if rebase:
         RT, pa = pn_par[_pn._P_RT], pn_par[_pn._P_PA]
         for j in range(n):
-            pn_vol[j + 1] = vols[j]
-            pn_m[j + 1] = pa * vols[j] / RT
-            pn_mdot[j + 1] = 0.0
+            _pn._rebase_chamber(pn_m, pn_vol, pn_mdot, j + 1, vols[j], pa, RT)
     it = 0
     if dt > 0.0:
         it = _pn._step_kernel(pn_par, pn_m, pn_vol, pn_mdot, vols, gaps, leaks, dt, _pn.ADVANCE_TOL,

@@ -615,10 +615,7 @@ class PneumaticNetwork:
             raise CupmechInputError(f"i: must be in 0..{self.n - 1}, got {i!r}")
         if not (math.isfinite(v) and v > 0.0 and math.isfinite(p) and p > 0.0):
             raise CupmechInputError("volume and pressure: must be finite and > 0")
-        k = int(i) + 1
-        self._vol[k] = v
-        self._m[k] = p * v / self.RT
-        self._mdot[k] = 0.0
+        _rebase_chamber(self._m, self._vol, self._mdot, int(i) + 1, v, p, self.RT)
 
     def set_compliance(self, dp_grid, volume_ratio) -> None:
         """Chamber volumes that follow the chamber's own vacuum (a compliant lip).
@@ -724,6 +721,16 @@ def _commit(par, m, vol, mdot, wk, h, gauge):
         m[i] = mm
     for i in range(n):
         gauge[i] = m[i + 1] * RT / vol[i + 1] - pa
+
+
+@njit
+def _rebase_chamber(m, vol, mdot, k, volume, pressure, RT):
+    """Chamber ``k`` (state index, 1-based: 0 is the line) re-based to ``volume`` [m^3] at the
+    absolute ``pressure`` [Pa]: its gas mass to match, its last mass flow zero (kernel shared by
+    :meth:`PneumaticNetwork.reset_chamber` and the impact pre-step)."""
+    vol[k] = volume
+    m[k] = pressure * volume / RT
+    mdot[k] = 0.0
 
 
 @njit

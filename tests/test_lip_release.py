@@ -172,3 +172,31 @@ def test_closed_form_chamber_collapse_share_scales_the_volume_ratio():
         c = cup_constants(cup, _model(chamber_collapse=share))
         assert c.vol_section
         assert np.asarray(c.tab_vr) == pytest.approx(1.0 - share * (1.0 - r), rel=1e-12)
+
+
+@pytest.mark.parametrize("beta_deg", [15.0, 25.0, 45.0, 60.0])
+def test_closed_form_seal_first_steep_scales_the_aligned_length(beta_deg):
+    """``pressure_share = "seal_first_steep"`` (the default since impact-0.14.0): a lip flatter
+    than the aligned cup's keeps the aligned pressure length; a steeper one gets it times the
+    seal-first table's ratio to its own value at the aligned angle (continuous there)."""
+    from cupmech.model.cup import _packed, _pressure_length, cup_constants
+
+    cup = cupmech.load_cup()
+    cst = {k: _packed(cup_constants(cup, _model(pressure_share=k)))[:2]
+           for k in ("aligned", "seal_first", "seal_first_steep")}
+    c = cup_constants(cup, _model(pressure_share="aligned"))
+    ey_a = -c.cos_a0                                  # the aligned cup's lip
+    beta_a = math.degrees(math.asin(-ey_a))
+    ey = -math.sin(math.radians(beta_deg))
+    for d in (0.25e-3, 1e-3, 2.5e-3, 4e-3):
+        la = _pressure_length(*cst["aligned"], ey, d)
+        got = _pressure_length(*cst["seal_first_steep"], ey, d)
+        if beta_deg <= beta_a:
+            assert got == pytest.approx(la, rel=1e-12)
+        else:
+            ratio = _pressure_length(*cst["seal_first"], ey, d) / _pressure_length(*cst["seal_first"], ey_a, d)
+            assert got == pytest.approx(la * ratio, rel=1e-12)
+            assert ratio < 1.0                        # a steeper lip carries less of the vacuum
+        # at the aligned angle the two laws meet
+        assert _pressure_length(*cst["seal_first_steep"], ey_a, d) == pytest.approx(
+            _pressure_length(*cst["aligned"], ey_a, d), rel=1e-12)

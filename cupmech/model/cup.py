@@ -203,6 +203,7 @@ class CupConstants:
     tab_la: tuple = ()
     tab_lr: tuple = ()
     free_steep: bool = False
+    lb_steep: bool = False
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -292,10 +293,10 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         sa, sd, so, sf = lip_sealed_edge(rl.table)
         if sa:
             consts = replace(consts, se_angle=sa, se_dp=sd, se_open=so, se_shape=sf)
-    if rl.law == "ancf_table" and rl.pressure_share == "seal_first":
+    if rl.law == "ancf_table" and rl.pressure_share in ("seal_first", "seal_first_steep"):
         la, lr = lip_seal_first_share(rl.table)
         if la:
-            consts = replace(consts, tab_la=la, tab_lr=lr)
+            consts = replace(consts, tab_la=la, tab_lr=lr, lb_steep=rl.pressure_share == "seal_first_steep")
     if rl.law == "ancf_table" and rl.force_by_angle == "ancf":
         ba, nb = lip_force_by_angle(rl.table)
         if ba:
@@ -541,7 +542,8 @@ _C_RET_ROW, _C_RET_STICK = 46, 47
 _C_SE_ROW, _C_SE_NA, _C_SE_ND, _C_SE_HMAX = 48, 49, 50, 51
 _C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 52, 53, 54, 55
 _C_FREE_STEEP = 56
-_N_C = 57
+_C_LB_STEEP = 57
+_N_C = 58
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -594,6 +596,7 @@ def pack_constants(c: CupConstants):
     v[_C_VOL_SECTION] = 1.0 if c.vol_section else 0.0
     v[_C_P_CENTRE] = c.p_centre
     v[_C_FREE_STEEP] = 1.0 if c.free_steep else 0.0
+    v[_C_LB_STEEP] = 1.0 if c.lb_steep else 0.0
     if c.sw_c:
         v[_C_SW_W], v[_C_SW_Z] = c.sw_omega, c.sw_zeta
         v[_C_SW_UU], v[_C_SW_UN], v[_C_SW_NU], v[_C_SW_NN] = c.sw_c
@@ -926,10 +929,23 @@ def _return_share(cst, s, k, pen_d):
 def _pressure_length(cst, tab_d, ey, d):
     """Pressure length [m] of a lip edge at the penetration ``d`` [m] of its rest face whose lip
     meets the surface at ``beta = asin(-ey)``: with the seal-first table its rows by angle
-    (:func:`_by_angle`); else the aligned cup's ``pressure_length_m``."""
+    (:func:`_by_angle`), or with ``seal_first_steep`` the aligned length scaled by their ratio
+    to the aligned angle's row for a lip steeper than the aligned cup's; else the aligned cup's
+    ``pressure_length_m``."""
     nb = int(cst[_C_LB_N])
     if nb == 0:
         return _interp(tab_d[0], tab_d[2], d)
+    if cst[_C_LB_STEEP] != 0.0:
+        # "seal_first_steep": the aligned length, scaled for a lip steeper than the aligned
+        # cup's by the seal-first table's ratio to its value at the aligned angle
+        la = _interp(tab_d[0], tab_d[2], d)
+        ey_a = -cst[_C_COS_A0]
+        if ey >= ey_a:
+            return la
+        ref = _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey_a, d)
+        if ref <= 0.0:
+            return la
+        return la * _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey, d) / ref
     return _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey, d)
 
 

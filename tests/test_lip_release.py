@@ -176,7 +176,7 @@ def test_closed_form_chamber_collapse_share_scales_the_volume_ratio():
 
 @pytest.mark.parametrize("beta_deg", [15.0, 25.0, 45.0, 60.0])
 def test_closed_form_seal_first_steep_scales_the_aligned_length(beta_deg):
-    """``pressure_share = "seal_first_steep"`` (the default since impact-0.14.0): a lip flatter
+    """``pressure_share = "seal_first_steep"`` (an option, geometry/model.toml): a lip flatter
     than the aligned cup's keeps the aligned pressure length; a steeper one gets it times the
     seal-first table's ratio to its own value at the aligned angle (continuous there)."""
     from cupmech.model.cup import _packed, _pressure_length, cup_constants

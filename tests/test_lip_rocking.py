@@ -19,18 +19,16 @@ from cupmech.model.cup import CupState, cup_constants, evaluate_cup, lip_table
 from cupmech.model.lipfit import sealed_rock_moments
 
 
-def _model(pressure_centre, **extra):
+def _model(pressure_centre):
     m = cupmech.load_model_params()
-    upd = {"pressure_centre": pressure_centre, **extra}
-    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update=upd)})
+    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"pressure_centre": pressure_centre})})
 
 
 def _tilted_cup(pressure_centre, dp, tilt_deg=12.0, depth=1.2e-3):
     """One static evaluation of a reduced cup tilted by ``tilt_deg``, its mouth centre ``depth``
     below the first touch of an aligned cup, under the vacuum ``dp`` [Pa], at rest."""
     cup, surface = cupmech.load_cup(), cupmech.load_surface()
-    # the aligned pressure length l(d) of the lip table (the closed form below reads it)
-    model = _model(pressure_centre, pressure_share="aligned")
+    model = _model(pressure_centre)
     c = cup_constants(cup, model)
     st = CupState(c.rest_volume())
     st.dp = dp
@@ -82,21 +80,18 @@ def rocked():
 def test_validation_rocking_moment_of_a_sealed_cup_near_the_ancf_lips(rocked):
     """A cup sealed at 1 mm compression and held at 60 kPa, rocked about the surface point on
     its axis. The ANCF lips carry the vacuum share spread along the lip from the edge inwards
-    (its force centroid 12.1-12.9 mm from the axis at 40 kPa, the reduced tip 15.2-16.5 mm),
-    and a steeper lip (the low edge of a tilted cup) carries less of it. With the share at the
-    middle of its strip and the low edge's pressure length by the seal-first table's angle ratio
-    (``pressure_share = "seal_first_steep"``, the default since impact-0.14.0) the reduced
-    moment comes within 20 % of the ANCF's at 10-25 deg (measured 1.03 / 1.01 / 0.92 / 0.86 at
-    10 / 15 / 20 / 25 deg; with the aligned length 1.22 / 1.31 / 1.17 / 1.04), and it is softer
-    than with the whole force at the edge; the tilt at which the high edge opens stays within
-    5 deg (ANCF 30-35 deg)."""
+    (its force centroid 12.1-12.9 mm from the axis at 40 kPa, the reduced tip 15.2-16.5 mm);
+    with the share at the middle of its strip the reduced moment comes within 35 % of the ANCF's
+    at 10-25 deg (the remaining excess: the reduced low edge's force rises faster with the tilt,
+    its table holds the aligned cup's law), against 28-63 % too stiff with the whole force at the
+    edge; the tilt at which the high edge opens stays within 5 deg (ANCF 30-35 deg)."""
     full, red, edge = rocked["full"], rocked["reduced"], rocked["reduced_at_edge"]
     fm = dict(zip(full["tilt_deg"], full["moment_Nm"]))
     for tilt in (10.0, 15.0, 20.0, 25.0):
         i = red["tilt_deg"].index(tilt)
         ratio = red["moment_Nm"][i] / fm[tilt]
         ratio_edge = edge["moment_Nm"][edge["tilt_deg"].index(tilt)] / fm[tilt]
-        assert 0.8 <= ratio <= 1.2, (tilt, ratio)
+        assert 0.9 <= ratio <= 1.35, (tilt, ratio)
         assert ratio < ratio_edge, (tilt, ratio, ratio_edge)
 
     def opening(r):

@@ -336,9 +336,9 @@ class ModelReducedLip(_Section):
     sealed_edge: Literal["ancf_pull", "free_reach"] = "free_reach"
     #: the vacuum share of a lip edge: "aligned" = the aligned cup's pressure_length_m (the vacuum
     #: on while pressed), "seal_first" = sealed first, then the vacuum, by the lip's angle to the
-    #: surface (lip table seal_first_*; geometry/model.toml), "seal_first_steep" (the design file's
-    #: value since impact-0.14.0) = aligned for lips at or flatter than the aligned cup's angle,
-    #: scaled by the seal-first table's angle ratio for steeper ones
+    #: surface (lip table seal_first_*; geometry/model.toml), "seal_first_steep" = aligned for lips
+    #: at or flatter than the aligned cup's angle, scaled by the seal-first table's angle ratio
+    #: for steeper ones
     pressure_share: Literal["aligned", "seal_first", "seal_first_steep"] = "aligned"
     #: with chamber_volume = "lip_section": the share of the ANCF lips' static collapse under the
     #: vacuum (lip table volume_ratio) that the chamber follows (0: none; geometry/model.toml)

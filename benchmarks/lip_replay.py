@@ -150,9 +150,10 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
                 continue
             dp = max(-gauge[i], 0.0)
             st.dp = dp
+            vcx = (cx[i] - cx[i - 1]) / dt
             fx_r, _, m, fn = evaluate_cup(c, st, cx[i], cy[i], math.sin(tl[i]), -math.cos(tl[i]), cx[i], cy[i],
-                                       (cx[i] - cx[i - 1]) / dt, (cy[i] - cy[i - 1]) / dt, (tl[i] - tl[i - 1]) / dt,
-                                       mu, kt, ct, 0.0, rough, dt)
+                                          vcx, (cy[i] - cy[i - 1]) / dt, (tl[i] - tl[i - 1]) / dt,
+                                          mu, kt, ct, 0.0, rough, dt)
             s = st.s
             # the full lips' moment about the mouth centre: M0 - C x F (F = (fx, fn), surface normal y)
             m_full = (m0_p[i] + m0_m[i]) - cx[i] * (fn_p[i] + fn_m[i]) + cy[i] * (fx_p[i] + fx_m[i])
@@ -177,7 +178,7 @@ def replay(path: str, overrides=None, _cache={}) -> dict:
                     # tangential: the lips' x-force on the cup and its share of the Coulomb limit
                     fx_f = fx_p[i] + fx_m[i]
                     out["tangential"].append((fx_r, fx_f, abs(fx_r) / max(mu * fn, 1e-9),
-                                              abs(fx_f) / max(mu * f_full, 1e-9), (cx[i] - cx[i - 1]) / dt))
+                                              abs(fx_f) / max(mu * f_full, 1e-9), vcx))
                 if abs(math.degrees(tl[i])) > 3.0 and st.sealed and min(fn_p[i], fn_m[i]) > 0.5:
                     # full side +1 is the reduced edge 0; lever arms about the axis
                     xp = (m0_p[i] - cx[i] * fn_p[i]) / fn_p[i]
@@ -217,7 +218,7 @@ def summarize(results) -> dict:
         out["moment_Nmm"] = {"full_abs_mean": float(1e3 * np.abs(S[:, 3]).mean()), "err_mean": float(1e3 * dM.mean()),
                              "err_rms": float(1e3 * np.sqrt((dM ** 2).mean())),
                              "ratio_median": float(np.median(S[big, 2] / S[big, 3])) if big.any() else None}
-    T = np.array([x for r in results for x in r.get("tangential", [])]) if any(r.get("tangential") for r in results) \
+    T = np.array([x for r in results for x in r["tangential"]]) if any(r["tangential"] for r in results) \
         else np.zeros((0, 5))
     if len(T):
         dT = T[:, 0] - T[:, 1]

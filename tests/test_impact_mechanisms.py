@@ -124,10 +124,10 @@ def test_closed_form_vacuum_pulls_a_free_edge_to_the_surface():
     most rho (1 - cos a0), the link along the axis; 20 kPa stays below). With
     ``model.reduced_lip.sealed_edge = "free_reach"`` (the default) the
     pressure share falls linearly to 0 at that reach; ``"ancf_pull"`` is tests/test_lip_release.py."""
+    from cupmech.design.overrides import override
     from cupmech.model.cup import _interp
 
-    m = cupmech.load_model_params()
-    m = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"sealed_edge": "free_reach"})})
+    m = override(cupmech.load_model_params(), {"reduced_lip.sealed_edge": "free_reach"})
     ct = cup_constants(cupmech.load_cup(), m, m_ref=M_REF)
 
     dp = 20e3

@@ -1156,6 +1156,17 @@ def _steep_face_height(cst, Cy, nx, ny, k, b):
 
 
 @njit
+def _free_face_height(cst, Cy, nx, ny, k, b_free, h_rest):
+    """Leak height [m] of a free lip edge ``k`` whose rest face stands ``h_rest`` above the
+    surface: with ``model.reduced_lip.free_edge_gap = "steepened"`` and a vacuum-steepened lip
+    (``b_free < 0``) its steepened face's (:func:`_steep_face_height`, as the ANCF lip's lowest
+    point), else ``h_rest``."""
+    if cst[_C_FREE_STEEP] != 0.0 and b_free < 0.0:
+        return _steep_face_height(cst, Cy, nx, ny, k, b_free)
+    return h_rest
+
+
+@njit
 def _free_edge(s, k, h, au, an, rough):
     """Lip edge ``k`` off the contact law at the height ``h`` [m] of its (rest or steepened) face:
     its swing added, a swing reaching the surface touching it (:func:`_swing_touch`); sets the
@@ -1225,14 +1236,8 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         if vol_section:
             s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_free, b_free)
         _release_contacts(s)
-        h0, h1 = t0p, t0m
-        if cst[_C_FREE_STEEP] != 0.0 and b_free < 0.0:
-            # the leak under a free edge is the vacuum-steepened lip's (model.reduced_lip
-            # .free_edge_gap = "steepened"), as the ANCF lip's lowest point
-            h0 = _steep_face_height(cst, Cy, nx, ny, 0, b_free)
-            h1 = _steep_face_height(cst, Cy, nx, ny, 1, b_free)
-        e0 = _free_edge(s, 0, h0, uy, ny, rough)
-        e1 = _free_edge(s, 1, h1, -uy, ny, rough)
+        e0 = _free_edge(s, 0, _free_face_height(cst, Cy, nx, ny, 0, b_free, t0p), uy, ny, rough)
+        e1 = _free_edge(s, 1, _free_face_height(cst, Cy, nx, ny, 1, b_free, t0m), -uy, ny, rough)
         s[S_SEALED] = 1.0 if (e0 and e1) else 0.0
         s[S_F_TRIG] = s[S_DELTA] = s[S_F_NORMAL] = 0.0
         s[S_FN_EDGE0] = s[S_FN_EDGE1] = 0.0
@@ -1256,10 +1261,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         elif t0y >= reach_p and not (se_on and prev_on and t0y < cst[_C_SE_HMAX]):
             s[ia + 1] = 0.0
             s[S_RET_ON0 + k] = 0.0
-            h_f = t0y
-            if cst[_C_FREE_STEEP] != 0.0 and b_free < 0.0:
-                h_f = _steep_face_height(cst, Cy, nx, ny, k, b_free)
-            _free_edge(s, k, h_f, sg * uy, ny, rough)
+            _free_edge(s, k, _free_face_height(cst, Cy, nx, ny, k, b_free, t0y), sg * uy, ny, rough)
         else:
             rx = Cx + r0 * usx - h_l * nx
             ex = sa0 * usx + ca0 * nx

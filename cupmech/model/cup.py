@@ -1140,19 +1140,28 @@ def _swing_touch(s, k, au, an, deficit):
 
 
 @njit
+def _lip_heights(cst, Cy, nx, ny, sg):
+    """Heights of lip side ``sg`` (+1 / -1) of a cup with mouth centre height ``Cy`` and outward
+    axis (nx, ny): ``(ry, ey, fy, py)`` = the root's height [m], the height components of the
+    undeformed lip's direction e and of its normal f = de/dalpha [1], and the height [m] of the
+    outer face at the PRB pivot. The lip tip's outer face at deflection b stands at
+    ``py + rho (ey cos b + fy sin b)``."""
+    usy = sg * nx                      # u = (-ny, nx): its height component is nx
+    sa0, ca0 = cst[_C_SIN_A0], cst[_C_COS_A0]
+    ry = Cy - cst[_C_H_L] * ny + cst[_C_R0] * usy
+    ey = sa0 * usy + ca0 * ny
+    fy = ca0 * usy - sa0 * ny
+    py = ry + (cst[_C_L] - cst[_C_RHO]) * ey - cst[_C_TIP_OFF]
+    return ry, ey, fy, py
+
+
+@njit
 def _steep_face_height(cst, Cy, nx, ny, k, b):
     """Height [m] above the surface y = 0 of the outer face at lip edge ``k``'s tip when the
     lip is turned by ``b`` [rad] about its PRB pivot (``b < 0``: steepened by the vacuum, the
     free equilibrium of :func:`_free_angle`); ``b = 0`` gives the rest face height."""
-    sg = 1.0 if k == 0 else -1.0
-    usy = sg * nx                      # u = (-ny, nx): its height component is nx
-    sa0, ca0 = cst[_C_SIN_A0], cst[_C_COS_A0]
-    rho = cst[_C_RHO]
-    ry = Cy - cst[_C_H_L] * ny + cst[_C_R0] * usy
-    ey = sa0 * usy + ca0 * ny
-    fy = ca0 * usy - sa0 * ny
-    py = ry + (cst[_C_L] - rho) * ey - cst[_C_TIP_OFF]
-    return py + rho * (ey * math.cos(b) + fy * math.sin(b))
+    _, ey, fy, py = _lip_heights(cst, Cy, nx, ny, 1.0 if k == 0 else -1.0)
+    return py + cst[_C_RHO] * (ey * math.cos(b) + fy * math.sin(b))
 
 
 @njit
@@ -1265,11 +1274,9 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         else:
             rx = Cx + r0 * usx - h_l * nx
             ex = sa0 * usx + ca0 * nx
-            ey = sa0 * usy + ca0 * ny
-            # PRB pivot
+            # PRB pivot (heights of the outer face from here on)
             px = rx + Lp * ex
-            py = ry + Lp * ey - off             # heights of the outer face from here on
-            fy = ca0 * usy - sa0 * ny
+            _, ey, fy, py = _lip_heights(cst, Cy, nx, ny, sg)
             ty_free = 0.0
             if b_free < 0.0:
                 # free, vacuum-loaded edge: steepened to b_free

@@ -129,17 +129,23 @@ def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known model gap (impact-0.9.0): pulled 0 -> 2 mm under 20 / 60 kPa, the ANCF chamber grows by "
-    "43 % / 31 % (1864 -> 2665, 1455 -> 1899 mm^3), the reduced one by 7 % at both (3186 -> 3422 mm^3, "
-    "independent of the vacuum): the ANCF tip stays where friction holds it and the lip stretches, the "
-    "pseudo-rigid tip travels inwards along its arc. So the reduced cup makes too little passive "
-    "vacuum when it is pulled with its trigger shut (fidelity set seed 3, MD #48: -14.6 against "
-    "-27 kPa; the reduced edge lets go, the full cup stays sealed)"))
-def test_validation_sealed_cup_grows_with_the_lift_like_the_ancf_lips(pulled):
+    "known model gap (impact-0.9.0, re-measured in the twelfth session): pulled 0 -> 2 mm under "
+    "20 / 60 kPa, the ANCF chamber (lips plus the trigger interior, 595 mm^3, as the full impact model "
+    "counts it) grows by 33 % / 22 % (2459 -> 3260, 2050 -> 2494 mm^3), the reduced one by 7 % at both "
+    "(3186 -> 3422 mm^3). It is the lip's shape, not the tip's travel: both tips move inwards (60 kPa: "
+    "ANCF 14.0 -> 12.3 mm, pseudo-rigid 15.0 -> 13.1 mm), but the vacuum lays the ANCF lip flat on the "
+    "surface from r = 11.5 mm to its tip, and it peels up as the holder lifts, while the pseudo-rigid "
+    "lip's shape is fixed by the pose (its lips hold 2592 mm^3 against the collapsed ANCF lips' 1455). "
+    "So the reduced cup makes too little passive vacuum when it is pulled with its trigger shut "
+    "(fidelity set seed 3, MD #48: -14.6 against -27 kPa; the reduced edge lets go, the full cup "
+    "stays sealed)"))
+def test_validation_sealed_cup_grows_with_the_lift_like_the_ancf_lips(pulled, cc):
     """A sealed cup pulled off the surface makes its own vacuum from the growth of its chamber,
     ``p / p0 = V0 / V`` for a shut trigger; tolerance: the relative growth over 2 mm of lift
-    within 30 % of the ANCF lips' (a passive vacuum within ~30 %)."""
+    within 30 % of the ANCF lips' (a passive vacuum within ~30 %). Both chambers as the impact
+    models count them: the ANCF lips' volume plus the trigger-cup interior ``v_dead``."""
     full, red = pulled
+    full = [v + cc.v_dead for v in full]
     g_full, g_red = full[1] / full[0] - 1.0, red[1] / red[0] - 1.0
     assert g_full > 0.2
     assert abs(g_red - g_full) <= 0.3 * g_full, (g_red, g_full)

@@ -111,41 +111,96 @@ def test_definition_is_continuous_in_the_pose(cc, tilt_deg):
     assert np.max(np.abs(np.diff(v))) < 25e-9, np.max(np.abs(np.diff(v)))
 
 
+def _section_model():
+    """The design file's model with the pseudo-rigid section alone for a pulled cup
+    (``model.reduced_lip.chamber_pull = "section"``, impact-0.7.0 .. 0.12.0)."""
+    m = cupmech.load_model_params()
+    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_pull": "section"})})
+
+
+def _growth(vols, v_dead=0.0):
+    """Relative growth of each chamber volume over the first (``v_dead`` added to each)."""
+    return [(v + v_dead) / (vols[0] + v_dead) - 1.0 for v in vols]
+
+
 @pytest.fixture(scope="module", params=[20e3, 60e3], ids=["20kPa", "60kPa"])
-def pulled(request):
-    """Chamber volumes at 0 and 2 mm of lift of a sealed cup under the vacuum ``param``:
-    (ANCF lips, reduced lip)."""
+def pulled(request, cc):
+    """Relative chamber growth at 0 and 2 mm of lift of a sealed cup under the vacuum ``param``,
+    both chambers as the impact models count them (the ANCF lips' volume plus the trigger-cup
+    interior ``v_dead``): ``(ANCF lips, reduced lip section alone, reduced lip as designed)``."""
     from cupmech.model.lipfit import sealed_pull_volumes
 
-    return (sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="full"),
-            sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced"))
+    full = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="full")
+    section = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced", model=_section_model())
+    red = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced")
+    assert all(np.isfinite(full + section + red)), (full, section, red)
+    return _growth(full, cc.v_dead), _growth(section), _growth(red)
 
 
 def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
     """Both lip models keep a cup sealed under 20-60 kPa over 2 mm of lift (the quasi-static
-    pull-off heights are 2.0-3.9 mm, fidelity notes of impact-0.8.0)."""
-    full, red = pulled
-    assert all(np.isfinite(full)) and all(np.isfinite(red)), (full, red)
+    pull-off heights are 2.0-3.9 mm, fidelity notes of impact-0.8.0; the fixture checks that
+    every volume is finite, i.e. sealed)."""
+    full, section, red = pulled
+    assert full[1] > 0.2
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known model gap (impact-0.9.0, re-measured in the twelfth session): pulled 0 -> 2 mm under "
-    "20 / 60 kPa, the ANCF chamber (lips plus the trigger interior, 595 mm^3, as the full impact model "
-    "counts it) grows by 33 % / 22 % (2459 -> 3260, 2050 -> 2494 mm^3), the reduced one by 7 % at both "
-    "(3186 -> 3422 mm^3). It is the lip's shape, not the tip's travel: both tips move inwards (60 kPa: "
-    "ANCF 14.0 -> 12.3 mm, pseudo-rigid 15.0 -> 13.1 mm), but the vacuum lays the ANCF lip flat on the "
-    "surface from r = 11.5 mm to its tip, and it peels up as the holder lifts, while the pseudo-rigid "
-    "lip's shape is fixed by the pose (its lips hold 2592 mm^3 against the collapsed ANCF lips' 1455). "
-    "So the reduced cup makes too little passive vacuum when it is pulled with its trigger shut "
-    "(fidelity set seed 3, MD #48: -14.6 against -27 kPa; the reduced edge lets go, the full cup "
-    "stays sealed)"))
-def test_validation_sealed_cup_grows_with_the_lift_like_the_ancf_lips(pulled, cc):
+    "known gap of the lip section alone (chamber_pull = 'section', impact-0.7.0 .. 0.12.0; re-measured "
+    "in the twelfth session): pulled 0 -> 2 mm under 20 / 60 kPa, the ANCF chamber (lips plus the "
+    "trigger interior, 595 mm^3, as the full impact model counts it) grows by 33 % / 22 % (2459 -> 3260, "
+    "2050 -> 2494 mm^3), the reduced section by 7 % at both (3186 -> 3422 mm^3). It is the lip's shape, "
+    "not the tip's travel: both tips move inwards (60 kPa: ANCF 14.0 -> 12.3 mm, pseudo-rigid 15.0 -> "
+    "13.1 mm), but the vacuum lays the ANCF lip flat on the surface from r = 11.5 mm to its tip, and it "
+    "peels up as the holder lifts, while the pseudo-rigid lip's shape is fixed by the pose (its lips "
+    "hold 2592 mm^3 against the collapsed ANCF lips' 1455). So the section alone makes too little "
+    "passive vacuum when the cup is pulled with its trigger shut (fidelity set seed 3, MD #48: -14.6 "
+    "against -27 kPa); chamber_pull = 'ancf_growth' (impact-0.15.0) adds the difference"))
+def test_validation_section_alone_grows_with_the_lift_like_the_ancf_lips(pulled):
     """A sealed cup pulled off the surface makes its own vacuum from the growth of its chamber,
     ``p / p0 = V0 / V`` for a shut trigger; tolerance: the relative growth over 2 mm of lift
-    within 30 % of the ANCF lips' (a passive vacuum within ~30 %). Both chambers as the impact
-    models count them: the ANCF lips' volume plus the trigger-cup interior ``v_dead``."""
-    full, red = pulled
-    full = [v + cc.v_dead for v in full]
-    g_full, g_red = full[1] / full[0] - 1.0, red[1] / red[0] - 1.0
-    assert g_full > 0.2
-    assert abs(g_red - g_full) <= 0.3 * g_full, (g_red, g_full)
+    within 30 % of the ANCF lips' (a passive vacuum within ~30 %)."""
+    full, section, _ = pulled
+    assert abs(section[1] - full[1]) <= 0.3 * full[1], (section[1], full[1])
+
+
+def test_calibration_pull_growth_gives_the_ancf_relative_growth(pulled):
+    """Calibration check, not a prediction: ``chamber_pull = "ancf_growth"`` adds the lip table's
+    pull growth, fitted (``python -m cupmech.model.lipfit --write --only pull_growth``) on this
+    very experiment, so at the table's own points (20 and 60 kPa are vacuum levels of the table,
+    2 mm is a lift of it) the reduced relative growth is the ANCF's up to the table's 6 digits."""
+    full, _, red = pulled
+    assert red[1] == pytest.approx(full[1], rel=1e-3)
+
+
+@pytest.mark.parametrize("dp", [15e3, 25e3, 45e3])
+def test_validation_pull_growth_between_the_table_points(dp, cc):
+    """Off the table's grid (vacuum levels 10 .. 60 kPa in steps of 10 kPa, lifts in steps of
+    0.25 mm): at 1.1 and 2.1 mm of lift the reduced chamber's relative growth is within 10 % of the
+    ANCF chamber's (measured: 1-6 %; the bilinear table over a smooth growth surface)."""
+    from cupmech.model.lipfit import sealed_pull_volumes
+
+    lifts = (0.0, 1.1, 2.1)
+    full = _growth(sealed_pull_volumes(dp, lifts, fidelity="full"), cc.v_dead)
+    red = _growth(sealed_pull_volumes(dp, lifts, fidelity="reduced"))
+    for a, b in zip(full[1:], red[1:]):
+        assert b == pytest.approx(a, rel=0.10), (full, red)
+
+
+def test_closed_form_pull_growth_is_the_tables_bilinear_half(cc):
+    """:func:`cupmech.model.cup._pull_growth` per lip side: half the table's (both sides')
+    entry, bilinear between its lifts and vacuum levels, 0 at zero lift or vacuum, held beyond
+    the last lift and the largest vacuum."""
+    from cupmech.model.cup import _C_PG_DL, _C_PG_ROW, _pull_growth
+
+    cst, _, tab_p = _packed(cc)
+    assert cst[_C_PG_DL] == pytest.approx(2.5e-4)
+    row, dl, dps = int(cst[_C_PG_ROW]), cst[_C_PG_DL], tab_p[0]
+    g = tab_p[row:]
+    # a grid point, and the midpoint of a cell
+    assert _pull_growth(cst, tab_p, 8 * dl, dps[3]) == pytest.approx(0.5 * g[8, 3], rel=1e-12)
+    want = 0.125 * (g[4, 2] + g[5, 2] + g[4, 3] + g[5, 3])
+    assert _pull_growth(cst, tab_p, 4.5 * dl, 0.5 * (dps[2] + dps[3])) == pytest.approx(want, rel=1e-12)
+    assert _pull_growth(cst, tab_p, 0.0, 40e3) == 0.0
+    assert _pull_growth(cst, tab_p, 1e-3, 0.0) == 0.0
+    assert _pull_growth(cst, tab_p, 1.0, 2.0 * dps[-1]) == pytest.approx(0.5 * g[-1, -1], rel=1e-9)

@@ -289,3 +289,25 @@ def test_mechanism_swing_after_the_thrust_cut_peels_a_lone_rear_cup():
     assert (r.outcome, r.mode) == ("v_failure", "peel"), r.to_dict()
     assert r.perch_time_s is not None and r.perch_time_s < 0.05
     assert r.sim_time_s > r.perch_time_s + 0.1
+
+
+def test_mechanism_a_lost_seal_gets_hold_time_to_reseal():
+    """``model.solver.seal_loss_end`` (impact-0.15.0): an MD-Gripper impact (fidelity set seed 107,
+    #17: 70 deg, dv_zs -1.47, dv_ys -0.40 m/s, phi_e 22.8 deg) whose only sealed cup lets go soon
+    after the perch while the airframe rolls onto the next cup. With ``after_hold`` the run
+    ends at hold_time after the perch, the instant it finds no cup sealed (a peel); with
+    ``continuous`` every loss gets hold_time to re-seal, the airframe rolls on, seals again and
+    comes to rest."""
+    m = cupmech.load_model_params()
+    kw = dict(phi_s=math.radians(70.0), dv_zs=-1.4694139695973394, dv_ys=-0.3968871446796385,
+              phi_e=math.radians(22.757368644994962), fidelity="reduced")
+    runs = {}
+    for rule in ("after_hold", "continuous"):
+        model = m.model_copy(update={"solver": m.solver.model_copy(update={"seal_loss_end": rule})})
+        runs[rule] = simulate_impact("md_gripper.toml", model=model, **kw)
+    old, new = runs["after_hold"], runs["continuous"]
+    hold, h = m.solver.hold_time, m.solver.reduced_step_size
+    assert (old.outcome, old.mode) == ("v_failure", "peel")
+    assert old.sim_time_s - old.perch_time_s == pytest.approx(hold, abs=5 * h)
+    assert new.outcome == "success"
+    assert new.sim_time_s > old.sim_time_s + hold

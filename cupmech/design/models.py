@@ -299,6 +299,10 @@ class ModelSolver(_Section):
     end_time: Q("s", gt=0, le=10)
     hold_time: Q("s", gt=0, le=10) = 0.05
     rest_speed: Q("m/s", gt=0, le=10) = 0.1
+    #: when a perched run that has lost every seal ends (geometry/model.toml): "after_hold" = at
+    #: any instant without a sealed cup from hold_time after the perch on, "continuous" = once no
+    #: cup has been sealed for hold_time continuously
+    seal_loss_end: Literal["after_hold", "continuous"] = "after_hold"
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
     load_predictor: Q("1", ge=0, le=1) = 1.0
     #: Newton method of the reduced model's generalized-alpha steps: "full" (Jacobian every
@@ -347,6 +351,10 @@ class ModelReducedLip(_Section):
     #: vacuum's steepening ignored), "steepened" = the face of the lip steepened by the vacuum
     #: to its free equilibrium (lip table reach_m; geometry/model.toml)
     free_edge_gap: Literal["rest", "steepened"] = "steepened"
+    #: with chamber_volume = "lip_section": the chamber of a sealed cup pulled off the surface,
+    #: "section" = the pseudo-rigid lip section's, "ancf_growth" = plus the ANCF chamber's extra
+    #: growth of an aligned pulled cup (lip table pull_growth_m3; geometry/model.toml)
+    chamber_pull: Literal["section", "ancf_growth"] = "section"
 
 
 class ModelParams(_Design):

@@ -204,6 +204,8 @@ class CupConstants:
     tab_lr: tuple = ()
     free_steep: bool = False
     lb_steep: bool = False
+    pg_step: float = 0.0
+    tab_pg: tuple = ()
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -301,6 +303,10 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         ba, nb = lip_force_by_angle(rl.table)
         if ba:
             consts = replace(consts, tab_ba=ba, tab_nb=nb)
+    if rl.law == "ancf_table" and rl.chamber_volume == "lip_section" and rl.chamber_pull == "ancf_growth":
+        gs, gr = lip_pull_growth(rl.table)
+        if gr:
+            consts = replace(consts, pg_step=gs, tab_pg=gr)
     sw = lip_swing(rl.table) if (rl.swing == "ancf_mode" and rl.law == "ancf_table") else None
     if sw is not None:
         consts = replace(consts, sw_omega=sw[0], sw_zeta=sw[1], sw_c=sw[2])
@@ -428,7 +434,18 @@ def _lip_table_cached(path: str, mtime: float):
     # optional: the seal-first pressure length by lip angle (uniform angles, one row per angle
     # over depth_m)
     la, lr = _angle_rows(raw, path, "seal_first_angle_rad", "seal_first_pressure_length_m", len(d), "lengths >= 0")
-    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf), (la, lr)
+    # optional: the ANCF chamber's growth beyond the reduced one's when a sealed, aligned cup is
+    # pulled off the surface (rows over the lifts 0, step, 2 step, ..., columns reach_dp_Pa)
+    try:
+        gs = float(raw.get("pull_growth_lift_step_m", 0.0))
+        gr = tuple(tuple(float(x) for x in row) for row in raw.get("pull_growth_m3", ()))
+    except (TypeError, ValueError):
+        raise CupmechInputError(f"{path}: pull_growth_lift_step_m and pull_growth_m3 must be numeric") from None
+    if gr and (not gs > 0.0 or len(gr) < 2 or any(len(r) != len(dp) for r in gr) or any(x != 0.0 for x in gr[0])
+               or any(not math.isfinite(x) for r in gr for x in r)):
+        raise CupmechInputError(f"{path}: pull_growth_m3 needs >= 2 rows of len(reach_dp_Pa) finite values (the first "
+                                "all 0, at lift 0) and pull_growth_lift_step_m > 0")
+    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf), (la, lr), (gs, gr)
 
 
 def _angle_rows(raw, path, angle_key: str, rows_key: str, n: int, what: str, zero_first: bool = False):
@@ -478,6 +495,12 @@ def lip_seal_first_share(name: str = "reduced_lip_table.toml"):
     reduced lip table's seal-first vacuum share (both empty when it has none):
     :func:`cupmech.model.lipfit.seal_first_pressure_length`."""
     return _lip_table_file(name)[10]
+
+
+def lip_pull_growth(name: str = "reduced_lip_table.toml"):
+    """``(lift step [m], rows [m^3])`` of the reduced lip table's pull growth (empty rows when
+    the table has none): :func:`cupmech.model.lipfit.pull_growth_from_full`."""
+    return _lip_table_file(name)[11]
 
 
 def lip_swing(name: str = "reduced_lip_table.toml"):
@@ -543,7 +566,8 @@ _C_SE_ROW, _C_SE_NA, _C_SE_ND, _C_SE_HMAX = 48, 49, 50, 51
 _C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 52, 53, 54, 55
 _C_FREE_STEEP = 56
 _C_LB_STEEP = 57
-_N_C = 58
+_C_PG_ROW, _C_PG_N, _C_PG_DL = 58, 59, 60
+_N_C = 61
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -633,6 +657,11 @@ def pack_constants(c: CupConstants):
     if c.tab_vr:
         # rows 2.. of tab_p: the chamber volume ratio at depth_m[k] over the vacuum levels
         tp = np.vstack([tp, np.array(c.tab_vr, dtype=np.float64).T])
+    if c.tab_pg and c.tab_dp:
+        # rows of tab_p from _C_PG_ROW: the pulled chamber's extra growth [m^3] at the lifts
+        # 0, step, 2 step, ... over the vacuum levels
+        v[_C_PG_ROW], v[_C_PG_N], v[_C_PG_DL] = float(tp.shape[0]), float(len(c.tab_pg)), c.pg_step
+        tp = np.vstack([tp, np.array(c.tab_pg, dtype=np.float64)])
     return np.array(v, dtype=np.float64), td, tp
 
 
@@ -769,6 +798,37 @@ def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
         v = math.pi * abs(acc) / 6.0
         vol += v if v < cap else cap
     return vol
+
+
+@njit
+def _pull_growth(cst, tab_p, lift, dp):
+    """Extra chamber growth [m^3] of one lip side (half the table's, which is both sides') whose
+    sealed edge's rest face stands ``lift`` [m] above the surface under the vacuum ``dp`` [Pa]:
+    bilinear in the lip table's pull growth (lifts 0, step, ...; the vacuum levels), held at
+    the last lift and the largest vacuum."""
+    n = int(cst[_C_PG_N])
+    if n < 2 or lift <= 0.0 or dp <= 0.0:
+        return 0.0
+    row = int(cst[_C_PG_ROW])
+    x = lift / cst[_C_PG_DL]
+    if x >= n - 1:
+        x = n - 1.0 - 1e-12
+    i = int(x)
+    w = x - i
+    g0 = _interp_clamped(tab_p[0], tab_p[row + i], dp)
+    g1 = _interp_clamped(tab_p[0], tab_p[row + i + 1], dp)
+    return 0.5 * (g0 + (g1 - g0) * w)
+
+
+@njit
+def _interp_clamped(xs, ys, x):
+    """Piecewise-linear interpolation of ``(xs, ys)`` at ``x``, held at the end values."""
+    n = len(xs)
+    if x <= xs[0]:
+        return ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    return _interp(xs, ys, x)
 
 
 @njit
@@ -1466,7 +1526,15 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     s[S_SEALED] = 1.0 if (s[S_EDGE0] != 0.0 and s[S_EDGE1] != 0.0) else 0.0
     s[S_F_NORMAL] = Fn
     if vol_section:
-        s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_side0, b_side1)
+        vol = _section_volume(cst, Cx, Cy, nx, ny, b_side0, b_side1)
+        if cst[_C_PG_N] != 0.0 and dp > 0.0:
+            # a sealed edge pulled off the surface: the ANCF lip laid on the surface by the vacuum
+            # peels up and its chamber grows more than the pseudo-rigid lip's section
+            if s[S_EDGE0] != 0.0 and t0p > 0.0:
+                vol += _pull_growth(cst, tab_p, t0p, dp)
+            if s[S_EDGE1] != 0.0 and t0m > 0.0:
+                vol += _pull_growth(cst, tab_p, t0m, dp)
+        s[S_VOLUME] = vol
     return Fx, Fy, M, Fn
 
 

@@ -460,6 +460,7 @@ class ImpactModel:
         self._net = getattr(self.pneu, "net", self.pneu)
         self._peak_done = False
         self._t_rest = None
+        self._t_unsealed = None              # since when no cup is sealed (after the perch)
         self._cup_names = [cu.name for cu in self.cups]
         self._rebase = self.cc.vol_section
         mbs.SetPreStepUserFunction(self._prestep)
@@ -639,11 +640,16 @@ class ImpactModel:
         if rec.t_collision is not None:
             return False
         if rec.t_perch is not None:
+            if sealed_names:
+                self._t_unsealed = None
+            elif self._t_unsealed is None:
+                self._t_unsealed = t
             if t - rec.t_perch >= solver.hold_time:
                 if self._t_rest is not None and t - self._t_rest >= solver.hold_time:
                     rec.held = True
                     return False
-                if not sealed_names:
+                if not sealed_names and (solver.seal_loss_end == "after_hold"
+                                         or t - self._t_unsealed >= solver.hold_time):
                     return False
             # (an unsealed cup that left the surface after the perch ends the run only through
             # the general separation test below: the airframe may be rotating onto another cup)

@@ -601,7 +601,8 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     ret = return_branch_from_full(lip_elements, [0.0] + d, dps)
     sealed = sealed_edge_from_full(lip_elements)
     sf = seal_first_pressure_length(lip_elements, [0.0] + d, dps)
-    return {"seal_first_angle_rad": [math.radians(b) for b in SEAL_FIRST_ANGLES_DEG], "seal_first_pressure_length_m": sf, "sealed": sealed, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+    pg_step, pg_rows = pull_growth_from_full(lip_elements, rdp)
+    return {"pull_growth": {"step_m": pg_step, "rows": pg_rows}, "seal_first_angle_rad": [math.radians(b) for b in SEAL_FIRST_ANGLES_DEG], "seal_first_pressure_length_m": sf, "sealed": sealed, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
             "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
@@ -724,7 +725,8 @@ PULL_LIFTS_MM = (0.0, 0.5, 1.0, 1.5, 2.0)
 
 
 def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "full", depth_mm: float = 1.0,
-                        speed: float = 0.02, ramp: float = 0.03, lip_elements: int = 4, step: float = 2e-4) -> list:
+                        speed: float = 0.02, ramp: float = 0.03, lip_elements: int = 4, step: float = 2e-4,
+                        model=None) -> list:
     """Chamber volume [m^3] of a sealed, vacuum-held aligned cup pulled off the surface.
 
     The lips of a fixed cup are pressed by a flat surface at ``speed`` to ``depth_mm`` without
@@ -735,7 +737,8 @@ def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "f
     ``"reduced"`` the pseudo-rigid lip (:func:`cupmech.model.cup.evaluate_cup`, its chamber as
     ``model.reduced_lip.chamber_volume`` defines it; trigger and rim kept out of the way).
     A pulled sealed cup makes its own vacuum from this growth (the passive suction that keeps a
-    cup whose trigger is shut on the surface)."""
+    cup whose trigger is shut on the surface). ``model``: model parameters of the reduced lip
+    (default the design file's)."""
     out = [math.nan] * len(lifts_mm)
     if fidelity == "full":
         mbs, hs, ss, model, _, t_pull = _sealed_lips(depth_mm, dp, speed=speed, ramp=ramp,
@@ -749,7 +752,7 @@ def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "f
         return out
     if fidelity != "reduced":
         raise ValueError(f"sealed_pull_volumes: fidelity must be 'full' or 'reduced', got {fidelity!r}")
-    c, st, at, d, _, _ = _sealed_reduced_lips(depth_mm, dp, speed=speed, ramp=ramp, step=step)
+    c, st, at, d, _, _ = _sealed_reduced_lips(depth_mm, dp, speed=speed, ramp=ramp, step=step, model=model)
     first = c.tip_offset
     for i, lift in enumerate(lifts_mm):
         while -d < 1e-3 * lift - 1e-12:
@@ -759,6 +762,53 @@ def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "f
             break
         out[i] = st.volume
     return out
+
+
+#: lift step [mm] and number of lifts of the pull-growth table (:func:`pull_growth_from_full`)
+PULL_GROWTH_STEP_MM, PULL_GROWTH_N = 0.25, 17
+
+
+def pull_growth_from_full(lip_elements: int = 4, dps=REACH_DP, *, step_mm: float = PULL_GROWTH_STEP_MM,
+                          n: int = PULL_GROWTH_N, depth_mm: float = 1.0):
+    """The lip table's pull growth (``model.reduced_lip.chamber_pull = "ancf_growth"``).
+
+    :func:`sealed_pull_volumes` of both fidelities at the lifts ``0, step_mm, ..., (n - 1)
+    step_mm`` and each vacuum of ``dps``; the reduced lip with ``chamber_pull = "section"`` (the
+    lip section alone, whatever the design file's choice). The chambers as the impact models
+    count them (the ANCF lips' volume plus the trigger interior ``v_dead``; the reduced section
+    includes it). Entry ``[i][j]`` [m^3], at lift ``i`` and vacuum ``dps[j]``: the volume to add
+    to the reduced chamber so that it grows by the ANCF chamber's *relative* growth since lift 0,
+    ``V_r0 dV_a / V_a0 - dV_r``, clipped at 0 -- a shut chamber's pressure follows ``V0 / V``, and
+    the reduced chamber is larger than the collapsed ANCF one (3186 against 2050 mm^3 at 60 kPa),
+    so the same absolute growth would make too little passive vacuum. Each fidelity's volume is
+    held at its last sealed lift beyond it, and the column of 0 Pa is 0 (without vacuum the ANCF
+    lip lets go at once). Returns ``(step [m], rows)``."""
+    from cupmech.design import load_cup, load_model_params
+    from cupmech.model.cup import cup_constants
+
+    m = load_model_params()
+    section = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_pull": "section"})})
+    v_dead = cup_constants(load_cup(), section).v_dead
+    lifts = tuple(step_mm * i for i in range(n))
+
+    def held(vols):
+        out, last = [], vols[0]
+        for v in vols:
+            if math.isfinite(v):
+                last = v
+            out.append(last)
+        return out
+
+    cols = []
+    for dp in dps:
+        if dp <= 0.0:
+            cols.append([0.0] * n)
+            continue
+        va = held(sealed_pull_volumes(dp, lifts, fidelity="full", depth_mm=depth_mm, lip_elements=lip_elements))
+        vr = held(sealed_pull_volumes(dp, lifts, fidelity="reduced", depth_mm=depth_mm, model=section))
+        a0 = va[0] + v_dead
+        cols.append([0.0] + [max(vr[0] * (va[i] - va[0]) / a0 - (vr[i] - vr[0]), 0.0) for i in range(1, n)])
+    return 1e-3 * step_mm, [[cols[j][i] for j in range(len(dps))] for i in range(n)]
 
 
 #: tilts [deg] of the rocking experiment (:func:`sealed_rock_moments`)
@@ -947,6 +997,38 @@ def _write_command(tab: dict, path) -> str:
     return cmd
 
 
+def _pull_growth_lines(pg: dict, arr) -> list:
+    """The lip table's pull-growth block (:func:`pull_growth_from_full`) as TOML lines."""
+    return ["# chamber of a sealed cup pulled off the surface (model.reduced_lip.chamber_pull = \"ancf_growth\";",
+            "# pull_growth_from_full): an aligned cup sealed as in a perch (pressed 1 mm, then the vacuum reach_dp_Pa",
+            "# ramped), the surface then receding at 0.02 m/s; per lift 0, step, 2 step, ... of the rest face above the",
+            "# surface (rows) and vacuum (columns, reach_dp_Pa) the volume [m^3] that gives the reduced chamber the ANCF",
+            "# chamber's relative growth since lift 0 (V_r0 dV_a / V_a0 - dV_r, clipped at 0; held beyond the seal",
+            "# opening): the vacuum lays the ANCF lip on the surface and it peels up; the pseudo-rigid section's shape",
+            "# is fixed by the pose",
+            f"pull_growth_lift_step_m = {pg['step_m']:.6g}",
+            "pull_growth_m3 = [" + ", ".join(arr(r) for r in pg["rows"]) + "]"]
+
+
+def write_pull_growth(pg: dict, path) -> None:
+    """Replace (or add) the pull-growth block of the table ``path``, leaving the rest as it is
+    (``python -m cupmech.model.lipfit --write --only pull_growth``)."""
+    from pathlib import Path
+
+    def arr(xs):
+        return "[" + ", ".join(f"{x:.6g}" for x in xs) + "]"
+
+    block = _pull_growth_lines(pg, arr)
+    lines = Path(path).read_text().splitlines()
+    if block[0] in lines:
+        i = lines.index(block[0])
+        j = next(k for k in range(i, len(lines)) if lines[k].startswith("pull_growth_m3 = ")) + 1
+        lines = lines[:i] + lines[j:]
+    # before the swing block (the order write_table uses), else at the end
+    at = next((k for k, ln in enumerate(lines) if ln.startswith("# inertial swing of a free lip edge")), len(lines))
+    Path(path).write_text("\n".join(lines[:at] + block + lines[at:]) + "\n")
+
+
 def write_table(tab: dict, path) -> None:
     """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
     from pathlib import Path
@@ -1013,6 +1095,8 @@ def write_table(tab: dict, path) -> None:
                   f"sealed_edge_dp_Pa = {arr(se['sealed_edge_dp_Pa'])}",
                   "sealed_open_height_m = [" + ", ".join(arr(r) for r in se["sealed_open_height_m"]) + "]",
                   "sealed_force_shape = [" + ", ".join(arr(r) for r in se["sealed_force_shape"]) + "]"]
+    if tab.get("pull_growth"):
+        lines += _pull_growth_lines(tab["pull_growth"], arr)
     sw = tab.get("swing")
     if sw:
         lines += ["# inertial swing of a free lip edge (model.reduced_lip.swing; swing_from_full): one lip side clamped to a fixed",
@@ -1045,7 +1129,22 @@ def main(argv=None):
     ap.add_argument("--table", default="reduced_lip_table.toml",
                     help="file name in data/ that --write writes (model.reduced_lip.table selects it)")
     ap.add_argument("--out", default=None, help="write the comparison (JSON) here")
+    ap.add_argument("--only", choices=("pull_growth",), default=None,
+                    help="with --write: recompute only this block of the existing table (the rest is kept)")
     a = ap.parse_args(argv)
+    if a.only:
+        if not a.write:
+            import sys
+
+            print("--only: needs --write", file=sys.stderr)
+            return 2
+        from cupmech.model.cup import _lip_table_file
+
+        # the table's own vacuum levels (reach_dp_Pa), the columns the kernel interpolates over
+        step, rows = pull_growth_from_full(a.lip_elements, _lip_table_file(a.table)[3])
+        write_pull_growth({"step_m": step, "rows": rows}, data_dir() / a.table)
+        print(f"wrote the pull growth ({len(rows)} lifts) into {data_dir() / a.table}")
+        return 0
     tab = lip_table_from_full(a.lip_elements)
     if a.write:
         write_table(tab, data_dir() / a.table)

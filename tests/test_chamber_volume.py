@@ -111,11 +111,11 @@ def test_definition_is_continuous_in_the_pose(cc, tilt_deg):
     assert np.max(np.abs(np.diff(v))) < 25e-9, np.max(np.abs(np.diff(v)))
 
 
-def _section_model():
-    """The design file's model with the pseudo-rigid section alone for a pulled cup
-    (``model.reduced_lip.chamber_pull = "section"``, impact-0.7.0 .. 0.12.0)."""
+def _pull_model(kind):
+    """The design file's model with ``model.reduced_lip.chamber_pull = kind`` ("section": the
+    pseudo-rigid section alone, the default; "ancf_growth": plus the lip table's pull growth)."""
     m = cupmech.load_model_params()
-    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_pull": "section"})})
+    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_pull": kind})})
 
 
 def _growth(vols, v_dead=0.0):
@@ -127,12 +127,12 @@ def _growth(vols, v_dead=0.0):
 def pulled(request, cc):
     """Relative chamber growth at 0 and 2 mm of lift of a sealed cup under the vacuum ``param``,
     both chambers as the impact models count them (the ANCF lips' volume plus the trigger-cup
-    interior ``v_dead``): ``(ANCF lips, reduced lip section alone, reduced lip as designed)``."""
+    interior ``v_dead``): ``(ANCF lips, reduced lip section alone, reduced lip with the pull growth)``."""
     from cupmech.model.lipfit import sealed_pull_volumes
 
     full = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="full")
-    section = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced", model=_section_model())
-    red = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced")
+    section = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced", model=_pull_model("section"))
+    red = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced", model=_pull_model("ancf_growth"))
     assert all(np.isfinite(full + section + red)), (full, section, red)
     return _growth(full, cc.v_dead), _growth(section), _growth(red)
 
@@ -146,7 +146,7 @@ def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known gap of the lip section alone (chamber_pull = 'section', impact-0.7.0 .. 0.12.0; re-measured "
+    "known gap of the lip section alone (chamber_pull = 'section', the default since impact-0.7.0; re-measured "
     "in the twelfth session): pulled 0 -> 2 mm under 20 / 60 kPa, the ANCF chamber (lips plus the "
     "trigger interior, 595 mm^3, as the full impact model counts it) grows by 33 % / 22 % (2459 -> 3260, "
     "2050 -> 2494 mm^3), the reduced section by 7 % at both (3186 -> 3422 mm^3). It is the lip's shape, "
@@ -155,7 +155,8 @@ def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
     "peels up as the holder lifts, while the pseudo-rigid lip's shape is fixed by the pose (its lips "
     "hold 2592 mm^3 against the collapsed ANCF lips' 1455). So the section alone makes too little "
     "passive vacuum when the cup is pulled with its trigger shut (fidelity set seed 3, MD #48: -14.6 "
-    "against -27 kPa); chamber_pull = 'ancf_growth' (impact-0.15.0) adds the difference"))
+    "against -27 kPa); the option chamber_pull = 'ancf_growth' adds the difference (not the default: see "
+    "its note in geometry/model.toml)"))
 def test_validation_section_alone_grows_with_the_lift_like_the_ancf_lips(pulled):
     """A sealed cup pulled off the surface makes its own vacuum from the growth of its chamber,
     ``p / p0 = V0 / V`` for a shut trigger; tolerance: the relative growth over 2 mm of lift
@@ -182,18 +183,19 @@ def test_validation_pull_growth_between_the_table_points(dp, cc):
 
     lifts = (0.0, 1.1, 2.1)
     full = _growth(sealed_pull_volumes(dp, lifts, fidelity="full"), cc.v_dead)
-    red = _growth(sealed_pull_volumes(dp, lifts, fidelity="reduced"))
+    red = _growth(sealed_pull_volumes(dp, lifts, fidelity="reduced", model=_pull_model("ancf_growth")))
     for a, b in zip(full[1:], red[1:]):
         assert b == pytest.approx(a, rel=0.10), (full, red)
 
 
-def test_closed_form_pull_growth_is_the_tables_bilinear_half(cc):
+def test_closed_form_pull_growth_is_the_tables_bilinear_half():
     """:func:`cupmech.model.cup._pull_growth` per lip side: half the table's (both sides')
     entry, bilinear between its lifts and vacuum levels, 0 at zero lift or vacuum, held beyond
     the last lift and the largest vacuum."""
     from cupmech.model.cup import _C_PG_DL, _C_PG_ROW, _pull_growth
 
-    cst, _, tab_p = _packed(cc)
+    cg = cup_constants(cupmech.load_cup(), _pull_model("ancf_growth"), m_ref=0.945 / 4.0)
+    cst, _, tab_p = _packed(cg)
     assert cst[_C_PG_DL] == pytest.approx(2.5e-4)
     row, dl, dps = int(cst[_C_PG_ROW]), cst[_C_PG_DL], tab_p[0]
     g = tab_p[row:]

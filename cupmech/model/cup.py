@@ -815,20 +815,12 @@ def _pull_growth(cst, tab_p, lift, dp):
         x = n - 1.0 - 1e-12
     i = int(x)
     w = x - i
-    g0 = _interp_clamped(tab_p[0], tab_p[row + i], dp)
-    g1 = _interp_clamped(tab_p[0], tab_p[row + i + 1], dp)
+    # the vacuum levels' bracket, shared by both lift rows
+    j, f = _bracket(tab_p[0], tab_p.shape[1], dp)
+    r0, r1 = tab_p[row + i], tab_p[row + i + 1]
+    g0 = r0[j] + (r0[j + 1] - r0[j]) * f
+    g1 = r1[j] + (r1[j + 1] - r1[j]) * f
     return 0.5 * (g0 + (g1 - g0) * w)
-
-
-@njit
-def _interp_clamped(xs, ys, x):
-    """Piecewise-linear interpolation of ``(xs, ys)`` at ``x``, held at the end values."""
-    n = len(xs)
-    if x <= xs[0]:
-        return ys[0]
-    if x >= xs[n - 1]:
-        return ys[n - 1]
-    return _interp(xs, ys, x)
 
 
 @njit
@@ -1320,7 +1312,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     b_side0 = b_side1 = b_free         # the lips' deflections for the section volume
     for k in range(2):
         sg = 1.0 if k == 0 else -1.0
-        usx, usy = sg * ux, sg * uy
+        usx = sg * ux
         ry = rbase + sg * drim
         t0y = t0p if k == 0 else t0m
         ia = S_LIP_A0 + 2 * k

@@ -997,7 +997,12 @@ def _write_command(tab: dict, path) -> str:
     return cmd
 
 
-def _pull_growth_lines(pg: dict, arr) -> list:
+def _arr(xs) -> str:
+    """A TOML array of the table's numbers (6 significant digits)."""
+    return "[" + ", ".join(f"{x:.6g}" for x in xs) + "]"
+
+
+def _pull_growth_lines(pg: dict) -> list:
     """The lip table's pull-growth block (:func:`pull_growth_from_full`) as TOML lines."""
     return ["# chamber of a sealed cup pulled off the surface (model.reduced_lip.chamber_pull = \"ancf_growth\";",
             "# pull_growth_from_full): an aligned cup sealed as in a perch (pressed 1 mm, then the vacuum reach_dp_Pa",
@@ -1007,7 +1012,7 @@ def _pull_growth_lines(pg: dict, arr) -> list:
             "# opening): the vacuum lays the ANCF lip on the surface and it peels up; the pseudo-rigid section's shape",
             "# is fixed by the pose",
             f"pull_growth_lift_step_m = {pg['step_m']:.6g}",
-            "pull_growth_m3 = [" + ", ".join(arr(r) for r in pg["rows"]) + "]"]
+            "pull_growth_m3 = [" + ", ".join(_arr(r) for r in pg["rows"]) + "]"]
 
 
 def write_pull_growth(pg: dict, path) -> None:
@@ -1015,10 +1020,7 @@ def write_pull_growth(pg: dict, path) -> None:
     (``python -m cupmech.model.lipfit --write --only pull_growth``)."""
     from pathlib import Path
 
-    def arr(xs):
-        return "[" + ", ".join(f"{x:.6g}" for x in xs) + "]"
-
-    block = _pull_growth_lines(pg, arr)
+    block = _pull_growth_lines(pg)
     lines = Path(path).read_text().splitlines()
     if block[0] in lines:
         i = lines.index(block[0])
@@ -1033,9 +1035,6 @@ def write_table(tab: dict, path) -> None:
     """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
     from pathlib import Path
 
-    def arr(xs):
-        return "[" + ", ".join(f"{x:.6g}" for x in xs) + "]"
-
     lines = ["# Edge law of the reduced (pseudo-rigid) lip of cupmech/model/cup.py, model.reduced_lip.law = \"ancf_table\".",
              "# source = fitted: the static characteristic of the full model's ANCF lip (cupmech/model/lip.py), one edge of an",
              "# aligned SS-Cup pressed by a flat surface at 0.02 m/s (active-set contact, friction from surface_glass.toml);",
@@ -1047,23 +1046,23 @@ def write_table(tab: dict, path) -> None:
              f'script = "{_write_command(tab, path)}"',
              f"lip_elements = {tab['lip_elements']}",
              f"width_m = {tab['width_m']:.6g}",
-             f"depth_m = {arr(tab['depth_m'])}",
-             f"force_N = {arr(tab['force_N'])}",
-             f"pressure_length_m = {arr(tab['pressure_length_m'])}",
+             f"depth_m = {_arr(tab['depth_m'])}",
+             f"force_N = {_arr(tab['force_N'])}",
+             f"pressure_length_m = {_arr(tab['pressure_length_m'])}",
              "# free axial reach of an unsupported lip edge under the vacuum (pressure ramped quasi-statically)",
-             f"reach_dp_Pa = {arr(tab['reach_dp_Pa'])}",
-             f"reach_m = {arr(tab['reach_m'])}",
+             f"reach_dp_Pa = {_arr(tab['reach_dp_Pa'])}",
+             f"reach_m = {_arr(tab['reach_m'])}",
              "# chamber volume of a sealed cup under its vacuum relative to the same cup without, V(depth, dp) / V(depth, 0):",
              "# one row per reach_dp_Pa, one column per depth_m (pressed, then the vacuum ramped: the skirt bends into the",
              "# chamber; ANCF lips of an aligned cup; used with model.reduced_lip.chamber_volume = vacuum_table)",
-             "volume_ratio = [" + ", ".join(arr(r) for r in tab["volume_ratio"]) + "]"]
+             "volume_ratio = [" + ", ".join(_arr(r) for r in tab["volume_ratio"]) + "]"]
     if tab.get("force_by_angle_N"):
         lines += ["# edge force by the angle at which the lip meets the surface (model.reduced_lip.force_by_angle; full_edge_response):",
                   "# one lip side pressed by a surface tilted so that its lip meets it at edge_angle_rad (35 deg: the aligned cup,",
                   "# whose row is force_N; larger: the low edge of a tilted cup, smaller: the high one), no vacuum; one row per angle,",
                   "# one column per depth_m of the edge's rest face past the surface",
                   "edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["edge_angle_rad"]) + "]",
-                  "force_by_angle_N = [" + ", ".join(arr(r) for r in tab["force_by_angle_N"]) + "]"]
+                  "force_by_angle_N = [" + ", ".join(_arr(r) for r in tab["force_by_angle_N"]) + "]"]
     ret = tab.get("return")
     if ret:
         lines += ["# return branch of a released lip edge (model.reduced_lip.hysteresis = \"ancf_return\"; return_branch_from_full):",
@@ -1073,8 +1072,8 @@ def write_table(tab: dict, path) -> None:
                   "# and pressure length [m] (least squares over the vacuum levels), clipped at 0. return_stick_m: the release",
                   "# over which a pressed edge reaches the branch, 1 - exp(-u / u_s), least squares on releases from "
                   + ", ".join(f"{x['dmax_mm']:g}" for x in ret["release"]) + " mm",
-                  f"return_force_deficit_N = {arr(ret['return_force_deficit_N'])}",
-                  f"return_pressure_length_deficit_m = {arr(ret['return_pressure_length_deficit_m'])}",
+                  f"return_force_deficit_N = {_arr(ret['return_force_deficit_N'])}",
+                  f"return_pressure_length_deficit_m = {_arr(ret['return_pressure_length_deficit_m'])}",
                   f"return_stick_m = {ret['return_stick_m']:.6g}"]
     if tab.get("seal_first_pressure_length_m"):
         lines += ["# pressure length of an edge sealed first, then put under the vacuum (the order of a perch), by the angle",
@@ -1082,7 +1081,7 @@ def write_table(tab: dict, path) -> None:
                   "# seal_first_pressure_length): one lip side pressed to depth_m without vacuum, then the vacuum ramped through",
                   f"# {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa, least squares; one row per angle, one column per depth_m",
                   "seal_first_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["seal_first_angle_rad"]) + "]",
-                  "seal_first_pressure_length_m = [" + ", ".join(arr(r) for r in tab["seal_first_pressure_length_m"]) + "]"]
+                  "seal_first_pressure_length_m = [" + ", ".join(_arr(r) for r in tab["seal_first_pressure_length_m"]) + "]"]
     se = tab.get("sealed")
     if se:
         lines += ["# sealed lip edge pulled off (model.reduced_lip.sealed_edge = \"ancf_pull\"; sealed_edge_from_full): one lip side",
@@ -1092,11 +1091,11 @@ def write_table(tab: dict, path) -> None:
                   "# per angle and vacuum (angle-major), its force at x = 0 .. 1 of that height (len(depth_m) points) over the force",
                   "# at x = 0",
                   "sealed_edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in se["sealed_edge_angle_rad"]) + "]",
-                  f"sealed_edge_dp_Pa = {arr(se['sealed_edge_dp_Pa'])}",
-                  "sealed_open_height_m = [" + ", ".join(arr(r) for r in se["sealed_open_height_m"]) + "]",
-                  "sealed_force_shape = [" + ", ".join(arr(r) for r in se["sealed_force_shape"]) + "]"]
+                  f"sealed_edge_dp_Pa = {_arr(se['sealed_edge_dp_Pa'])}",
+                  "sealed_open_height_m = [" + ", ".join(_arr(r) for r in se["sealed_open_height_m"]) + "]",
+                  "sealed_force_shape = [" + ", ".join(_arr(r) for r in se["sealed_force_shape"]) + "]"]
     if tab.get("pull_growth"):
-        lines += _pull_growth_lines(tab["pull_growth"], arr)
+        lines += _pull_growth_lines(tab["pull_growth"])
     sw = tab.get("swing")
     if sw:
         lines += ["# inertial swing of a free lip edge (model.reduced_lip.swing; swing_from_full): one lip side clamped to a fixed",
@@ -1108,7 +1107,7 @@ def write_table(tab: dict, path) -> None:
                   "# amplitude: at 100 / 3000 m/s^2 the fit gives omega 1815 / 2198 rad/s and compliance[1][1] 3.32e-7 / 2.52e-7 s^2",
                   f"swing_omega_rad_s = {sw['omega_rad_s']:.6g}",
                   f"swing_zeta = {sw['zeta']:.6g}",
-                  "swing_compliance_s2 = [" + ", ".join(arr(r) for r in sw["compliance_s2"]) + "]"]
+                  "swing_compliance_s2 = [" + ", ".join(_arr(r) for r in sw["compliance_s2"]) + "]"]
     lines.append("")
     Path(path).write_text("\n".join(lines))
 

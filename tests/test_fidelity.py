@@ -96,6 +96,33 @@ def test_closed_form_agreement_confusion_and_metrics():
     assert m["seal_time_s"]["n"] == 0 and m["seal_time_s"]["median_abs"] is None
 
 
+def test_closed_form_map_fidelity_windows_rectangles_and_differing_cells():
+    # synthetic outcomes on the lattice of benchmarks/map_fidelity.py: the full model's window is 5 deg
+    # wider below and its velocity lattice has one peel in the corner (-1.6, -1.5) m/s
+    import map_fidelity as mf
+
+    points = mf.lattice()
+    results = {}
+    for g in mf.GRIPPERS:
+        st = Path(g).stem
+        for i, (kind, vz, vy, pe) in enumerate(points):
+            for fid in mf.FIDELITIES:
+                lo = -10.0 if fid == "reduced" else -15.0
+                ok = (lo <= pe <= 10.0) if kind == "attitude" else not (fid == "full" and vz == -1.6 and vy == -1.5)
+                bad = ("a_failure", "collision") if kind == "attitude" else ("v_failure", "peel")
+                results[f"{st}/{kind}/{i:03d}/{fid}"] = dict(zip(("outcome", "mode"), ("success", "held") if ok else bad))
+    s = mf.summarise(points, results)["md_gripper"]
+    assert s["n"] == len(points) == 17 + 9 * 13 and s["agree"] == s["n"] - 2
+    assert s["reduced"]["attitude_window_deg"] == pytest.approx([-10.0, 10.0])
+    assert s["full"]["attitude_window_deg"] == pytest.approx([-15.0, 10.0])
+    assert s["reduced"]["rectangle"] == pytest.approx({"dv_zs_min": -1.6, "dv_zs_max": 0.0, "dv_ys_min": -1.5,
+                                                        "dv_ys_max": 1.5})
+    # without the corner: dv_ys -1.25 .. 1.5 over the whole dv_zs range (2.75 x 1.6 > 3.0 x 1.4)
+    assert s["full"]["rectangle"] == pytest.approx({"dv_zs_min": -1.6, "dv_zs_max": 0.0, "dv_ys_min": -1.25,
+                                                     "dv_ys_max": 1.5})
+    assert sorted(d["kind"] for d in s["differing"]) == ["attitude", "velocity"]
+
+
 # ----------------------------------------------------------------------------- validation set
 def test_set_is_a_latin_hypercube_in_the_box():
     n = 64

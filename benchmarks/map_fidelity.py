@@ -1,10 +1,10 @@
 """The maps of the two fidelities side by side: attitude window and feasibility rectangle.
 
-``python benchmarks/map_fidelity.py [--workers 2] [--lip-elements 4] [--out benchmarks/results/map_fidelity]``
+``python benchmarks/map_fidelity.py [--phi-s 70] [--workers 2] [--lip-elements 4] [--out benchmarks/results/map_fidelity]``
 
 The point-wise agreement of ``benchmarks/fidelity_agreement.py`` counts impacts; the users of a
-sweep read its *maps*. This runs the lattice of ``benchmarks/impact_scan.py`` (phi_s = 70 deg,
-static surface; attitude scan phi_e = -40..40 deg in 5 deg steps at (dv_ys, dv_zs) = (0.3, -0.5)
+sweep read its *maps*. This runs the lattice of ``benchmarks/impact_scan.py`` (phi_s = ``--phi-s``,
+70 deg by default, static surface; attitude scan phi_e = -40..40 deg in 5 deg steps at (dv_ys, dv_zs) = (0.3, -0.5)
 m/s; velocity lattice dv_zs = -1.6..0 m/s in 0.2 steps x dv_ys = -1.5..1.5 m/s in 0.25 steps at
 phi_e = 0) with the reduced and the full model, both grippers, and reports per gripper the
 attitude window (:func:`cupmech.classify.attitude_window`) and the feasibility rectangle
@@ -12,7 +12,8 @@ attitude window (:func:`cupmech.classify.attitude_window`) and the feasibility r
 differs. The full model runs with ``model:lip.elements = --lip-elements`` (4: as the fidelity
 sets; 0: the design file's 8). About 12 min on 2 cores at 4 elements.
 
-Writes ``OUT.json`` (every point of both fidelities and the summary) and ``OUT.md``.
+Writes ``OUT.json`` (every point of both fidelities and the summary) and ``OUT.md``; ``OUT`` is
+``benchmarks/results/map_fidelity`` at 70 deg and ``map_fidelity_<phi_s>`` at other angles.
 """
 
 from __future__ import annotations
@@ -39,14 +40,14 @@ def lattice():
     return pts
 
 
-def make_tasks(points, lip_elements: int = 4):
+def make_tasks(points, lip_elements: int = 4, phi_s_deg: float = 70.0):
     tasks = []
     for g in GRIPPERS:
         for i, (kind, vz, vy, pe) in enumerate(points):
             for fid in FIDELITIES:
                 ov = {"model:lip.elements": int(lip_elements)} if (fid == "full" and lip_elements) else None
                 tasks.append({"point_id": f"{Path(g).stem}/{kind}/{i:03d}/{fid}", "simulator": SIMULATOR, "gripper": g,
-                              "phi_s": math.radians(70.0), "surface_speed": 0.0, "dv_ys": vy, "dv_zs": vz,
+                              "phi_s": math.radians(phi_s_deg), "surface_speed": 0.0, "dv_ys": vy, "dv_zs": vz,
                               "phi_e": math.radians(pe), "fidelity": fid, "overrides": ov, "seed": 0})
     return tasks
 
@@ -92,8 +93,8 @@ def _size(rect):
 
 def write_markdown(path: Path, meta: dict, summary: dict, points) -> None:
     lines = [f"# Maps of the reduced and the full model ({meta['model_version']})", "",
-             f"`python benchmarks/map_fidelity.py --lip-elements {meta['lip_elements']}`; {meta['machine']}; "
-             f"{meta['date']}; {meta['wall_time_s'] / 60:.1f} min. phi_s = 70 deg, static surface. Attitude scan "
+             f"`python benchmarks/map_fidelity.py --phi-s {meta['phi_s_deg']:g} --lip-elements {meta['lip_elements']}`; {meta['machine']}; "
+             f"{meta['date']}; {meta['wall_time_s'] / 60:.1f} min. phi_s = {meta['phi_s_deg']:g} deg, static surface. Attitude scan "
              "phi_e = -40..40 deg (5 deg) at (dv_ys, dv_zs) = (0.3, -0.5) m/s; velocity lattice dv_zs = -1.6..0 "
              "(0.2) x dv_ys = -1.5..1.5 m/s (0.25) at phi_e = 0. Rectangle: dv_ys x dv_zs extent [m/s].", "",
              "| gripper | cells agreeing | window reduced [deg] | window full [deg] | rectangle reduced | rectangle full |",
@@ -123,13 +124,16 @@ def write_markdown(path: Path, meta: dict, summary: dict, points) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--phi-s", type=float, default=70.0, help="surface inclination [deg], 0..90")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--lip-elements", type=int, default=4)
-    ap.add_argument("--out", default=str(Path(__file__).with_name("results") / "map_fidelity"))
+    ap.add_argument("--out", default=None)
     a = ap.parse_args(argv)
     from cupmech.errors import CupmechInputError
 
     try:
+        if not 0.0 <= a.phi_s <= 90.0:
+            raise CupmechInputError(f"--phi-s: must be in [0, 90] deg, got {a.phi_s:g}")
         if not 1 <= a.workers <= 64:
             raise CupmechInputError(f"--workers: must be in [1, 64], got {a.workers}")
         if not (a.lip_elements == 0 or 2 <= a.lip_elements <= 64):
@@ -146,11 +150,13 @@ def main(argv=None) -> int:
 
     points = lattice()
     t0 = time.perf_counter()
-    results = run_tasks(make_tasks(points, a.lip_elements), workers=a.workers)
+    results = run_tasks(make_tasks(points, a.lip_elements, a.phi_s), workers=a.workers)
     summary = summarise(points, results)
-    meta = {"model_version": MODEL_VERSION, "lip_elements": a.lip_elements, "machine": f"{cpu_name()}, {os.cpu_count()} cores, Python {platform.python_version()}",
+    meta = {"model_version": MODEL_VERSION, "phi_s_deg": a.phi_s, "lip_elements": a.lip_elements,
+            "machine": f"{cpu_name()}, {os.cpu_count()} cores, Python {platform.python_version()}",
             "date": time.strftime("%Y-%m-%d"), "wall_time_s": time.perf_counter() - t0}
-    out = Path(a.out)
+    name = "map_fidelity" if a.phi_s == 70.0 else f"map_fidelity_{a.phi_s:g}"
+    out = Path(a.out) if a.out else Path(__file__).with_name("results") / name
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps({"meta": meta, "summary": summary, "results": results},
                                                    indent=1, default=float))

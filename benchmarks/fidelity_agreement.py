@@ -518,15 +518,20 @@ def reduced_recheck(src: Path, workers: int | None = None, progress: bool = Fals
     return out
 
 
-def refine_disagreements(src: Path, workers: int | None = None, progress: bool = False) -> list:
-    """Full model refined (design-file elements; half step) at each disagreement of ``src``."""
+def _full_half_step() -> float:
+    """Half the full model's step [s] (``model.solver.full_step_size``, else ``step_size``)."""
     from cupmech.design import load_model_params
 
+    s = load_model_params().solver
+    return 0.5 * (s.full_step_size or s.step_size)
+
+
+def refine_disagreements(src: Path, workers: int | None = None, progress: bool = False) -> list:
+    """Full model refined (design-file elements; half step) at each disagreement of ``src``."""
     meta, sets = _stored_sets(src)
-    h_half = 0.5 * load_model_params().solver.step_size
     lip_el = meta.get("lip_elements") or 0
     variants = {"design_elements": {"model:lip.elements": 0},
-                "half_step": {"model:solver.step_size": h_half, "model:lip.elements": lip_el}}
+                "half_step": {"model:solver.full_step_size": _full_half_step(), "model:lip.elements": lip_el}}
     tasks, dis = [], []
     for sd, rows in sets.items():
         for r in rows:
@@ -663,13 +668,11 @@ def main(argv=None) -> int:
             t["overrides"] = {"model:solver.reduced_step_size": h_fine}
     fstep_tasks = []
     if a.full_step_check:
-        from cupmech.design import load_model_params
-
-        h_half = 0.5 * load_model_params().solver.step_size
+        h_half = _full_half_step()
         fstep_tasks = make_tasks(pts[:a.full_step_check], a.grippers, phi_s_deg=a.phi_s, lip_elements=a.lip_elements,
                                  fidelities=("full",), tag="-half-step")
         for t in fstep_tasks:
-            t["overrides"] = dict(t["overrides"] or {}, **{"model:solver.step_size": h_half})
+            t["overrides"] = dict(t["overrides"] or {}, **{"model:solver.full_step_size": h_half})
     hold_tasks = {}
     for sd in a.holdout_seeds:
         if sd == a.seed:

@@ -354,6 +354,45 @@ def test_full_does_not_depend_on_the_reduced_chamber_option():
     assert out[0][1:] == pytest.approx(out[1][1:], rel=1e-9)
 
 
+def _chamber_ripple(result, cup: str, t0: float = 0.02, t1: float = 0.05) -> float:
+    """Largest deviation of a cup's chamber volume from its 2 ms running mean over ``t0 .. t1``,
+    relative to the volume (a history recorded at every step)."""
+    t = np.asarray(result.history["t"])
+    v = np.asarray(result.history[f"{cup}:volume"])
+    n = max(int(round(2e-3 / float(np.median(np.diff(t))))), 3) | 1
+    mean = np.convolve(v, np.ones(n) / n, "same")
+    sel = (t > t0) & (t < t1)
+    return float(np.max(np.abs(v[sel] - mean[sel]) / v[sel]))
+
+
+@pytest.mark.slow
+def test_full_slow_sealed_approach_converges_in_the_step():
+    """Conv-Cups at 90 deg, dv_zs = -0.2 m/s: the cups seal at first touch with their triggers
+    shut, and the rebound pulls them off the surface, so they make passive vacuum. At twice the
+    production step (1e-4 s, the production step up to impact-0.15.0) the ANCF lips and the shut
+    chamber's gas spring ring at ~800 Hz with +-16 % of the volume (the follower pressure load is
+    applied from the pressure at the start of the step, a lag that feeds the ring), and the lip
+    check valve rectifies the ringing into a -30 kPa vacuum that opens the trigger at 60 ms: a
+    numerical success. At the production step and at half of it the volume rises smoothly
+    (below 2 % ripple) and the two outcomes agree."""
+    import cupmech
+    from cupmech.simulate import simulate_impact
+
+    sv = cupmech.load_model_params().solver
+    h = sv.full_step_size or sv.step_size
+
+    def run(step):
+        return simulate_impact("conv_cups.toml", phi_s=math.radians(90.0), dv_ys=0.0, dv_zs=-0.2, phi_e=0.0,
+                               fidelity="full", overrides={"model:lip.elements": 4}, record=True, record_every=1,
+                               step_size=step)
+
+    coarse, prod, fine = run(2.0 * h), run(h), run(0.5 * h)
+    assert _chamber_ripple(coarse, "front/fixed") > 0.10          # the test sees the ringing
+    assert _chamber_ripple(prod, "front/fixed") < 0.02
+    assert _chamber_ripple(fine, "front/fixed") < 0.02
+    assert prod.outcome == fine.outcome and prod.mode == fine.mode
+
+
 def test_full_model_at_design_elements_survives_a_tilted_crash():
     """Seed-47 Conv-Cups #3 of the fresh validation set: a 1.5 m/s crash at 32 deg attitude error.
     The full model at the design file's element count must not fail in its solver; the 4-element

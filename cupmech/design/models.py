@@ -304,6 +304,8 @@ class ModelSolver(_Section):
     #: cup has been sealed for hold_time continuously
     seal_loss_end: Literal["after_hold", "continuous"] = "after_hold"
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
+    #: step of the full (ANCF-lip) impact model (geometry/model.toml); None: step_size
+    full_step_size: Q("s", gt=0, le=1e-2) | None = None
     load_predictor: Q("1", ge=0, le=1) = 1.0
     #: Newton method of the reduced model's generalized-alpha steps: "full" (Jacobian every
     #: iteration) or "modified" (Exudyn's reused Jacobian); geometry/model.toml

@@ -17,7 +17,7 @@ from cupmech.errors import CupmechInputError
 __all__ = ["MODEL_VERSION", "ImpactResult", "simulate_impact", "FIDELITIES", "load_impact_designs"]
 
 #: Version of the impact physics; bump whenever a change can alter an outcome or a metric.
-MODEL_VERSION = "impact-0.15.0"
+MODEL_VERSION = "impact-0.16.0"
 
 FIDELITIES = ("reduced", "full")
 
@@ -176,7 +176,8 @@ def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_y
         With ``record``: keep every ``record_every``-th step (1: every step, as
         ``benchmarks/lip_replay.py`` needs), 1 .. 1000.
     step_size : float, optional
-        Time step [s]; default ``model.solver.step_size`` (``full`` uses ``full_step_size``).
+        Time step [s]; default ``model.solver.reduced_step_size`` (``reduced``) or
+        ``model.solver.full_step_size`` (``full``; ``step_size`` when unset).
 
     Returns
     -------

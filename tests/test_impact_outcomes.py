@@ -179,7 +179,10 @@ def test_airframe_touching_the_surface_is_a_collision_only_before_the_perch():
     "known defect of the option model.reduced_lip.chamber_pull = 'ancf_growth' (twelfth session): the "
     "nominal impact ends perched on four sealed cups whose sliders rock by +-2.5 deg at ~10 Hz without "
     "decaying (also at half the step), so it runs to end_time; the added volume changes with the cup's "
-    "tilt while the suction acts at the mouth centre along the axis, which is not work-consistent"))
+    "tilt while the suction acts at the mouth centre along the axis, which is not work-consistent; but a "
+    "growth made consistent with the sealed edges' forces in the aligned pull rocks as well (thirteenth "
+    "session, benchmarks/results/variants_v012.md), so the cause is not settled: the trigger, opening on "
+    "the pressed cup and shutting on the lifted one, may pump the rocking too"))
 def test_held_at_rest_with_the_pull_growth():
     """The option's counterpart of :func:`test_held_means_at_rest_on_the_cups`: the nominal
     impact comes to rest on its cups before ``end_time``."""

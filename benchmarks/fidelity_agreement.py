@@ -519,11 +519,10 @@ def reduced_recheck(src: Path, workers: int | None = None, progress: bool = Fals
 
 
 def _full_half_step() -> float:
-    """Half the full model's step [s] (``model.solver.full_step_size``, else ``step_size``)."""
+    """Half the full model's step [s] (``ModelSolver.full_step``)."""
     from cupmech.design import load_model_params
 
-    s = load_model_params().solver
-    return 0.5 * (s.full_step_size or s.step_size)
+    return 0.5 * load_model_params().solver.full_step
 
 
 def refine_disagreements(src: Path, workers: int | None = None, progress: bool = False) -> list:

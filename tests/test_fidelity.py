@@ -378,8 +378,7 @@ def test_full_slow_sealed_approach_converges_in_the_step():
     import cupmech
     from cupmech.simulate import simulate_impact
 
-    sv = cupmech.load_model_params().solver
-    h = sv.full_step_size or sv.step_size
+    h = cupmech.load_model_params().solver.full_step
 
     def run(step):
         return simulate_impact("conv_cups.toml", phi_s=math.radians(90.0), dv_ys=0.0, dv_zs=-0.2, phi_e=0.0,

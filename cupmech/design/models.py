@@ -322,6 +322,11 @@ class ModelSolver(_Section):
     #: solution, is unchanged); geometry/model.toml
     reduced_jacobian: Literal["exact", "no_connector_derivative"] = "no_connector_derivative"
 
+    @property
+    def full_step(self) -> float:
+        """Step [s] of the full (ANCF-lip) impact model: ``full_step_size``, else ``step_size``."""
+        return self.full_step_size or self.step_size
+
 
 class ModelReducedLip(_Section):
     law: Literal["ancf_table", "prb"] = "ancf_table"

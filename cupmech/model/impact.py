@@ -322,7 +322,7 @@ class ImpactModel:
         elif s.fidelity == "reduced":
             self.h = float(model.solver.reduced_step_size)
         else:
-            self.h = float(model.solver.full_step_size or model.solver.step_size)
+            self.h = float(model.solver.full_step)
         self.cc = cup_constants(grip.cup, model, m_ref=quad.mass.system / 4.0)
         if not self._with_lips:
             # the lips' chambers are read out (full model): no reduced section volume, the cone

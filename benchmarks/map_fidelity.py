@@ -27,7 +27,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from fidelity_agreement import SIMULATOR, run_tasks  # noqa: E402
+from fidelity_agreement import make_tasks as make_point_tasks, run_tasks  # noqa: E402
 from impact_scan import DV_YS, DV_ZS, GRIPPERS, LETTER, PHI_E  # noqa: E402
 
 FIDELITIES = ("reduced", "full")
@@ -41,15 +41,15 @@ def lattice():
 
 
 def make_tasks(points, lip_elements: int = 4, phi_s_deg: float = 70.0):
-    tasks = []
-    for g in GRIPPERS:
-        for i, (kind, vz, vy, pe) in enumerate(points):
-            for fid in FIDELITIES:
-                ov = {"model:lip.elements": int(lip_elements)} if (fid == "full" and lip_elements) else None
-                tasks.append({"point_id": f"{Path(g).stem}/{kind}/{i:03d}/{fid}", "simulator": SIMULATOR, "gripper": g,
-                              "phi_s": math.radians(phi_s_deg), "surface_speed": 0.0, "dv_ys": vy, "dv_zs": vz,
-                              "phi_e": math.radians(pe), "fidelity": fid, "overrides": ov, "seed": 0})
-    return tasks
+    """Study-runner tasks of :func:`fidelity_agreement.make_tasks` for the lattice ``points``, both
+    grippers and both fidelities (point id ``gripper/index/fidelity``, :func:`_key`)."""
+    return make_point_tasks([p[1:] for p in points], GRIPPERS, phi_s_deg=phi_s_deg, lip_elements=lip_elements,
+                            fidelities=FIDELITIES)
+
+
+def _key(stem: str, i: int, fidelity: str) -> str:
+    """Result key (point id) of lattice point ``i`` of gripper ``stem`` at ``fidelity``."""
+    return f"{stem}/{i:03d}/{fidelity}"
 
 
 def summarise(points, results) -> dict:
@@ -65,7 +65,7 @@ def summarise(points, results) -> dict:
         for fid in FIDELITIES:
             rows = []
             for i, (kind, vz, vy, pe) in enumerate(points):
-                r = results[f"{st}/{kind}/{i:03d}/{fid}"]
+                r = results[_key(st, i, fid)]
                 rows.append({"kind": kind, "dv_zs": vz, "dv_ys": vy, "phi_e": math.radians(pe), "phi_e_deg": pe,
                              "outcome": r["outcome"], "mode": r["mode"]})
             df = pd.DataFrame(rows)
@@ -76,7 +76,7 @@ def summarise(points, results) -> dict:
                                                               ("dv_zs_min", "dv_zs_max", "dv_ys_min", "dv_ys_max")},
                       "modes": [r["mode"] for r in rows]}
         for i, (kind, vz, vy, pe) in enumerate(points):
-            a, b = (results[f"{st}/{kind}/{i:03d}/{f}"] for f in FIDELITIES)
+            a, b = (results[_key(st, i, f)] for f in FIDELITIES)
             if a["outcome"] != b["outcome"]:
                 s["differing"].append({"kind": kind, "dv_zs": vz, "dv_ys": vy, "phi_e_deg": pe,
                                        "reduced": f"{a['outcome']}/{a['mode']}", "full": f"{b['outcome']}/{b['mode']}"})

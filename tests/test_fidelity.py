@@ -110,7 +110,7 @@ def test_closed_form_map_fidelity_windows_rectangles_and_differing_cells():
                 lo = -10.0 if fid == "reduced" else -15.0
                 ok = (lo <= pe <= 10.0) if kind == "attitude" else not (fid == "full" and vz == -1.6 and vy == -1.5)
                 bad = ("a_failure", "collision") if kind == "attitude" else ("v_failure", "peel")
-                results[f"{st}/{kind}/{i:03d}/{fid}"] = dict(zip(("outcome", "mode"), ("success", "held") if ok else bad))
+                results[mf._key(st, i, fid)] = dict(zip(("outcome", "mode"), ("success", "held") if ok else bad))
     s = mf.summarise(points, results)["md_gripper"]
     assert s["n"] == len(points) == 17 + 9 * 13 and s["agree"] == s["n"] - 2
     assert s["reduced"]["attitude_window_deg"] == pytest.approx([-10.0, 10.0])

@@ -1522,10 +1522,11 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         if cst[_C_PG_N] != 0.0 and dp > 0.0:
             # a sealed edge pulled off the surface: the ANCF lip laid on the surface by the vacuum
             # peels up and its chamber grows more than the pseudo-rigid lip's section. (Known
-            # defect, why it is not the default: the suction still acts at the mouth centre along
-            # the axis, so a volume that changes with the tilt is not work-consistent with it, and
-            # a perched MD-Gripper on four sealed cups rocks without end; the mean edge lift,
-            # tilt-independent, rests but loses the agreement gain: geometry/model.toml)
+            # defect, why it is not the default: a perched MD-Gripper on four sealed cups rocks
+            # without end. The suction acts at the mouth centre along the axis, so a volume that
+            # changes with the tilt is not work-consistent with it; but a growth made consistent
+            # with the sealed edges' forces rocks as well, so the cause is not settled; the mean
+            # edge lift, tilt-independent, rests but loses the agreement gain: geometry/model.toml)
             if s[S_EDGE0] != 0.0 and t0p > 0.0:
                 vol += _pull_growth(cst, tab_p, t0p, dp)
             if s[S_EDGE1] != 0.0 and t0m > 0.0:

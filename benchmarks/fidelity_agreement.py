@@ -36,6 +36,16 @@ Refinement of the disagreements (``--refine-disagreements JSON``)
     disagreement where the refined full model keeps its outcome is a reduced-model error; one
     where it flips is reference noise (the full model's outcome is not converged there).
 
+Re-run of the stored references (``--rerun-full JSON [JSON ...] --log JSONL``)
+    Re-runs the full model, as the code and design files are now (e.g. after a change of its
+    step), at every stored row of earlier runs, and compares the stored reduced outcomes with
+    the new full ones. Resumable: each finished impact is appended to the log at once, a
+    re-start runs only the rest; the stored disagreements run first, then the other rows in a
+    fixed random order, so a partial log estimates the agreement without bias (the flip rate of
+    the re-run agreeing rows applied to all of them). ``--summary-only`` just summarises the log.
+    Run it from a separate work tree (``git worktree add``, ``PYTHONPATH`` pointing there) when
+    the package will be edited meanwhile: the workers read the design files as they start.
+
 Output (``--out`` stem, ``.json`` and ``.md``)
     Outcome agreement (outcome, and outcome + mode) with a Wilson 95 % interval, confusion
     matrices (rows reduced, columns full) overall and per gripper, the disagreeing cases and
@@ -551,6 +561,150 @@ def refine_disagreements(src: Path, workers: int | None = None, progress: bool =
     return out
 
 
+def _read_log(log: Path) -> dict:
+    """Finished records of an append-only JSON-lines log ``{point_id: record}`` (a torn last line,
+    left by a killed run, is skipped)."""
+    done = {}
+    if log.is_file():
+        for line in log.read_text().splitlines():
+            try:
+                rec = json.loads(line)
+            except ValueError:
+                continue
+            done[rec["point_id"]] = rec
+    return done
+
+
+def _run_logged(tasks, log: Path, done: dict, workers: int | None, progress: bool) -> None:
+    """Run ``tasks`` not yet in ``done``, appending each finished record to ``log`` at once
+    (flushed and fsynced) and to ``done``."""
+    import os
+
+    todo = [t for t in tasks if t["point_id"] not in done]
+    if not todo:
+        return
+    from cupmech.study.execute import make_runner
+
+    runner = make_runner(None, workers)
+    t0, n = time.perf_counter(), [0]
+    log.parent.mkdir(parents=True, exist_ok=True)
+    with open(log, "a") as fh:
+        def on_result(rec):
+            fh.write(json.dumps(rec, sort_keys=True, default=str) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+            done[rec["point_id"]] = rec
+            n[0] += 1
+            if progress:
+                print(f"  [{n[0]}/{len(todo)}] {rec['point_id']}: {rec['outcome']}/{rec['mode']} "
+                      f"{rec['wall_time_s']:.1f} s ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+
+        try:
+            runner.run(todo, on_result)
+        finally:
+            runner.close()
+
+
+def _rerun_rows(srcs):
+    """``(seed, row, reduced task, full task)`` for every stored row of the runs ``srcs``."""
+    for src in srcs:
+        meta, sets = _stored_sets(Path(src))
+        ov = {"model:lip.elements": meta["lip_elements"]} if meta.get("lip_elements") else None
+        for sd, rows in sets.items():
+            for r in rows:
+                yield (src, sd, r, _row_task(meta, sd, r, "reduced", "reduced"),
+                       _row_task(meta, sd, r, "full", "full", ov))
+
+
+def rerun_full(srcs, log: Path, workers: int | None = None, order_seed: int = 0, progress: bool = True) -> dict:
+    """Re-run both fidelities (current code and design files) at every stored row of the earlier
+    runs ``srcs``, resumably; returns ``{point_id: record}`` of every finished point.
+
+    Each finished impact is appended to the JSON-lines ``log`` at once, so an interrupted run
+    loses at most the impacts in flight and a re-start runs only the rest; a log of another
+    model version is refused. Order: all reduced impacts (cheap), then the full impacts of the
+    rows where the reduced outcome differs from the stored full one, then the other full impacts
+    in a fixed random order (``order_seed``), so a partial log samples the agreeing rows without
+    bias.
+    """
+    import random
+
+    from cupmech.simulate.impact import MODEL_VERSION
+
+    done = _read_log(log)
+    bad = {r.get("model_version") for r in done.values()} - {MODEL_VERSION}
+    if bad:
+        raise SystemExit(f"--log {log}: holds records of model version {sorted(bad)}, the model is now "
+                         f"{MODEL_VERSION}; choose another --log")
+    rows = list(_rerun_rows(srcs))
+    if progress:
+        print(f"{len(done)} of {2 * len(rows)} impacts already in {log}", file=sys.stderr, flush=True)
+    _run_logged([red for *_, red, _ in rows], log, done, workers, progress)
+    first = [full for _, _, r, red, full in rows if done[red["point_id"]]["outcome"] != r["full_outcome"]]
+    rest = [full for _, _, r, red, full in rows if done[red["point_id"]]["outcome"] == r["full_outcome"]]
+    random.Random(order_seed).shuffle(rest)
+    if progress:
+        print(f"full model: {len(first)} rows where the reduced model disagrees with the stored full outcome first, "
+              f"then {len(rest)}", file=sys.stderr, flush=True)
+    _run_logged(first + rest, log, done, workers, progress)
+    return done
+
+
+def rerun_summary(srcs, done: dict) -> dict:
+    """Agreement of the re-run reduced outcomes (else the stored ones) with the re-run full ones,
+    over the finished rows: per source, the rows where the reduced outcome differs from the stored
+    full one (re-run first) and the agreeing rows (a random sample while the run is partial), and
+    the full outcomes the re-run changed."""
+    out = {"sources": [], "changed": []}
+    by_src: dict = {}
+    for src, sd, r, red, full in _rerun_rows(srcs):
+        st = by_src.get(src)
+        if st is None:
+            st = by_src[src] = {"source": str(src), "n": 0, "finished": 0, "dis_n": 0, "dis_done": 0,
+                                "dis_now_agree": 0, "agree_done": 0, "agree_now_disagree": 0}
+            out["sources"].append(st)
+        if red["point_id"] in done:  # the reduced outcome now (else the stored one)
+            r = dict(r, reduced_outcome=done[red["point_id"]]["outcome"])
+        st["n"] += 1
+        stored_dis = r["reduced_outcome"] != r["full_outcome"]
+        st["dis_n"] += stored_dis
+        rec = done.get(full["point_id"])
+        if rec is None:
+            continue
+        st["finished"] += 1
+        now_agree = rec["outcome"] == r["reduced_outcome"]
+        if stored_dis:
+            st["dis_done"] += 1
+            st["dis_now_agree"] += now_agree
+        else:
+            st["agree_done"] += 1
+            st["agree_now_disagree"] += not now_agree
+        if rec["outcome"] != r["full_outcome"]:
+            out["changed"].append({"source": str(src), "seed": sd, "gripper": r["gripper"], "index": r["index"],
+                                   "dv_zs": r["dv_zs"], "dv_ys": r["dv_ys"], "phi_e_deg": r["phi_e_deg"],
+                                   "reduced": r["reduced_outcome"], "full_stored": r["full_outcome"],
+                                   "full_now": rec["outcome"], "full_now_mode": rec["mode"]})
+    return out
+
+
+def _print_rerun(rs: dict) -> None:
+    tot = {k: sum(s[k] for s in rs["sources"]) for k in rs["sources"][0] if k != "source"} if rs["sources"] else {}
+    for s in rs["sources"] + ([dict(tot, source="all")] if len(rs["sources"]) > 1 else []):
+        stored = s["n"] - s["dis_n"]
+        line = (f"{s['source']}: {s['finished']}/{s['n']} re-run; stored agreement {stored}/{s['n']}; "
+                f"stored disagreements now agreeing {s['dis_now_agree']}/{s['dis_done']} (of {s['dis_n']}); "
+                f"stored agreements now disagreeing {s['agree_now_disagree']}/{s['agree_done']}")
+        if s["agree_done"]:
+            rate = s["agree_now_disagree"] / s["agree_done"]
+            est = stored * (1.0 - rate) + s["dis_now_agree"]  # disagreements not yet re-run count as such
+            line += f"; estimated agreement {est:.0f}/{s['n']} = {100 * est / s['n']:.1f} %"
+        print(line)
+    for c in rs["changed"]:
+        print(f"  changed {Path(c['source']).stem} seed {c['seed']} {c['gripper']} #{c['index']} "
+              f"(dv_zs {c['dv_zs']:.2f}, dv_ys {c['dv_ys']:.2f}, phi_e {c['phi_e_deg']:.0f}): full {c['full_stored']} -> "
+              f"{c['full_now']}/{c['full_now_mode']}, reduced {c['reduced']}")
+
+
 def _print_recheck(rc: dict) -> None:
     print(f"stored full rows: {rc['source']} ({rc['source_model_version']}); reduced now: {rc['model_version']}")
     for st in rc["sets"]:
@@ -605,8 +759,23 @@ def main(argv=None) -> int:
                     help="with --reduced-against: model design file for the reduced runs (default geometry/model.toml)")
     ap.add_argument("--refine-disagreements", metavar="JSON", default=None,
                     help="only re-run the full model, refined, at the disagreements of an earlier run's JSON")
+    ap.add_argument("--rerun-full", metavar="JSON", nargs="+", default=None,
+                    help="only re-run the full model at every row of earlier runs' JSONs, resumably (--log)")
+    ap.add_argument("--log", metavar="JSONL", default=None,
+                    help="with --rerun-full: append-only log of finished impacts (resumes from it)")
+    ap.add_argument("--summary-only", action="store_true", help="with --rerun-full: only summarise the --log")
     a = ap.parse_args(argv)
     import os
+
+    if a.rerun_full:
+        missing = [s for s in a.rerun_full if not Path(s).is_file()]
+        if missing or not a.log:
+            print(f"--rerun-full: no such file {missing[0]}" if missing else "--rerun-full: needs --log JSONL",
+                  file=sys.stderr)
+            return 2
+        done = _read_log(Path(a.log)) if a.summary_only else rerun_full(a.rerun_full, Path(a.log), a.workers)
+        _print_rerun(rerun_summary(a.rerun_full, done))
+        return 0
 
     if a.refine_disagreements:
         src = Path(a.refine_disagreements)

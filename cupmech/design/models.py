@@ -306,6 +306,10 @@ class ModelSolver(_Section):
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
     #: step of the full (ANCF-lip) impact model (geometry/model.toml); None: step_size
     full_step_size: Q("s", gt=0, le=1e-2) | None = None
+    #: where in its step the full model evaluates the lips' follower pressure, as a fraction of
+    #: the step ahead of its start (0.5: the middle; 0: the start, impact-0.16.0 and before);
+    #: geometry/model.toml
+    full_pressure_lead: Q("1", ge=0, le=1) = 0.5
     load_predictor: Q("1", ge=0, le=1) = 1.0
     #: Newton method of the reduced model's generalized-alpha steps: "full" (Jacobian every
     #: iteration) or "modified" (Exudyn's reused Jacobian); geometry/model.toml

@@ -75,6 +75,7 @@ class _TimedNetwork:
         self.t_now = 0.0
         self.t_done = 0.0
         self._g = [0.0] * net.n
+        self._rate = [0.0] * net.n
 
     def elapsed(self, t: float) -> float:
         """Time [s] from the last advance to ``t`` (set as ``t_now``); 0 when it is not
@@ -87,11 +88,17 @@ class _TimedNetwork:
         """The network was advanced by ``dt`` [s] to ``t_now`` (by the impact pre-step's kernel,
         on the network's own arrays): take its gauges."""
         if dt > 0.0:
-            self._g = self.net._gauge.tolist()
+            g = self.net._gauge.tolist()
+            self._rate = [(a - b) / dt for a, b in zip(g, self._g)]
+            self._g = g
             self.t_done = self.t_now
 
     def chamber_gauges(self):
         return self._g
+
+    def predicted_gauges(self, ahead: float):
+        """Chamber gauges [Pa] extrapolated ``ahead`` [s] with the rate of the last advance."""
+        return [g + r * ahead for g, r in zip(self._g, self._rate)]
 
     chamber_gauge = chamber_gauges
 
@@ -286,10 +293,14 @@ class FullImpactModel(ImpactModel):
     def _lip_suction(self, mbs, q):
         """Suction on the lips: the chamber's vacuum ``dp = p_a - p_c`` presses each lip's outer
         face toward the chamber (follower pressure, :meth:`LipHandle.set_pressure_difference`),
-        which keeps a sealed lip on the surface while the holder moves. The reduced model's
+        which keeps a sealed lip on the surface while the holder moves. The load is constant over
+        the step, so it is evaluated ``model.solver.full_pressure_lead`` steps ahead (0.5: the
+        middle of the step) with the chamber pressure's rate over the last step
+        (:meth:`_TimedNetwork.predicted_gauges`): applied from the start-of-step pressure, it lags
+        the shut chamber's gas spring and feeds the lip's ringing (geometry/model.toml). The reduced model's
         suction ``dp pi R_tip^2`` on the holder (applied by the base pre-step) keeps its total:
         the lips' resultant force and moment are taken off the holder."""
-        gauge = self.pneu.chamber_gauges()
+        gauge = self.pneu.predicted_gauges(self.s.model.solver.full_pressure_lead * self.h)
         sel, dps, cups = [], [], []
         for k, j in enumerate(self._batch_cups):
             dp = -gauge[j] if gauge[j] < 0.0 else 0.0

@@ -367,29 +367,35 @@ def _chamber_ripple(result, cup: str, t0: float = 0.02, t1: float = 0.05) -> flo
 
 @pytest.mark.slow
 def test_full_slow_sealed_approach_converges_in_the_step():
-    """Conv-Cups at 90 deg, dv_zs = -0.2 m/s: the cups seal at first touch with their triggers
-    shut, and the rebound pulls them off the surface, so they make passive vacuum. At twice the
-    production step (1e-4 s, the production step up to impact-0.15.0) the ANCF lips and the shut
-    chamber's gas spring ring at ~800 Hz with +-16 % of the volume (the follower pressure load is
-    applied from the pressure at the start of the step, a lag that feeds the ring), and the lip
-    check valve rectifies the ringing into a -30 kPa vacuum that opens the trigger at 60 ms: a
-    numerical success. At the production step and at half of it the volume rises smoothly
-    (below 2 % ripple) and the two outcomes agree."""
+    """Conv-Cups and MD-Gripper at 90 deg, dv_zs = -0.2 m/s: the cups seal at first touch with
+    their triggers shut, and the rebound pulls them off the surface, so they make passive vacuum.
+
+    With the lips' follower pressure taken at the start of the step (``full_pressure_lead`` 0,
+    impact-0.16.0 and before) at 1e-4 s (the production step up to impact-0.15.0), the ANCF lips
+    and the shut chamber's gas spring ring at ~800 Hz with +-16 % of the volume, and the lip check
+    valve rectifies the ringing into a -30 kPa vacuum that opens the trigger at 60 ms: a numerical
+    success. With the mid-step pressure (impact-0.17.0) the volume rises smoothly (below 2 %
+    ripple) at the production step and at half of it, and the outcomes agree for both grippers
+    (at 5e-5 s with the start-of-step pressure the MD-Gripper was still held, at 2.5e-5 s not)."""
     import cupmech
     from cupmech.simulate import simulate_impact
 
     h = cupmech.load_model_params().solver.full_step
 
-    def run(step):
-        return simulate_impact("conv_cups.toml", phi_s=math.radians(90.0), dv_ys=0.0, dv_zs=-0.2, phi_e=0.0,
-                               fidelity="full", overrides={"model:lip.elements": 4}, record=True, record_every=1,
-                               step_size=step)
+    def run(gripper, step, lead=None):
+        ov = {"model:lip.elements": 4}
+        if lead is not None:
+            ov["model:solver.full_pressure_lead"] = lead
+        return simulate_impact(gripper, phi_s=math.radians(90.0), dv_ys=0.0, dv_zs=-0.2, phi_e=0.0,
+                               fidelity="full", overrides=ov, record=True, record_every=1, step_size=step)
 
-    coarse, prod, fine = run(2.0 * h), run(h), run(0.5 * h)
-    assert _chamber_ripple(coarse, "front/fixed") > 0.10          # the test sees the ringing
-    assert _chamber_ripple(prod, "front/fixed") < 0.02
-    assert _chamber_ripple(fine, "front/fixed") < 0.02
-    assert prod.outcome == fine.outcome and prod.mode == fine.mode
+    lagged = run("conv_cups.toml", 2.0 * h, lead=0.0)
+    assert _chamber_ripple(lagged, "front/fixed") > 0.10          # the test sees the ringing
+    for gripper, cup in (("conv_cups.toml", "front/fixed"), ("md_gripper.toml", "front/mid")):
+        prod, fine = run(gripper, h), run(gripper, 0.5 * h)
+        assert _chamber_ripple(prod, cup) < 0.02
+        assert _chamber_ripple(fine, cup) < 0.02
+        assert (prod.outcome, prod.mode) == (fine.outcome, fine.mode), gripper
 
 
 def test_full_model_at_design_elements_survives_a_tilted_crash():

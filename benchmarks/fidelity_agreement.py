@@ -42,7 +42,10 @@ Re-run of the stored references (``--rerun-full JSON [JSON ...] --log JSONL``)
     the new full ones. Resumable: each finished impact is appended to the log at once, a
     re-start runs only the rest; the stored disagreements run first, then the other rows in a
     fixed random order, so a partial log estimates the agreement without bias (the flip rate of
-    the re-run agreeing rows applied to all of them). ``--summary-only`` just summarises the log.
+    the re-run agreeing rows applied to all of them). ``--summary-only`` just summarises the log;
+    with ``--model TOML`` it also runs the reduced model with that model file at every row and
+    compares it and the default with the best full reference there is (the re-run full outcome
+    where logged, else the stored one).
     Run it from a separate work tree (``git worktree add``, ``PYTHONPATH`` pointing there) when
     the package will be edited meanwhile: the workers read the design files as they start.
 
@@ -687,6 +690,51 @@ def rerun_summary(srcs, done: dict) -> dict:
     return out
 
 
+def variant_against_rerun(srcs, done: dict, model, workers: int | None = None, progress: bool = False) -> dict:
+    """The reduced model with the model design file ``model`` (a reduced-lip option switched in a
+    copy of ``geometry/model.toml``) at every stored row of ``srcs``, against the best full
+    reference there is: the re-run full outcome where the log ``done`` has it, else the stored
+    one (the re-run changes few agreeing rows' full outcomes, see ``rerun_summary``). Returns the
+    agreement of the default reduced model (the log's re-run) and of the variant, overall and
+    over the rows whose full outcome was re-run, and the rows where the two differ."""
+    rows = list(_rerun_rows(srcs))
+    tasks = [dict(red, model=str(model), point_id=red["point_id"].replace("/reduced-", "/variant-"))
+             for *_, red, _ in rows]
+    res = run_tasks(tasks, workers, progress)
+    out = {"model": str(model), "n": 0, "rerun_n": 0, "default": 0, "variant": 0, "rerun_default": 0,
+           "rerun_variant": 0, "changed": []}
+    for (src, sd, r, red, full), t in zip(rows, tasks):
+        rec = done.get(full["point_id"])
+        ref = rec["outcome"] if rec else r["full_outcome"]
+        dflt = done[red["point_id"]]["outcome"] if red["point_id"] in done else r["reduced_outcome"]
+        var = res[t["point_id"]]["outcome"]
+        out["n"] += 1
+        out["default"] += dflt == ref
+        out["variant"] += var == ref
+        if rec:
+            out["rerun_n"] += 1
+            out["rerun_default"] += dflt == ref
+            out["rerun_variant"] += var == ref
+        if var != dflt:
+            out["changed"].append({"source": str(src), "seed": sd, "gripper": r["gripper"], "index": r["index"],
+                                   "dv_zs": r["dv_zs"], "dv_ys": r["dv_ys"], "phi_e_deg": r["phi_e_deg"],
+                                   "full": ref, "full_rerun": bool(rec), "default": dflt, "variant": var,
+                                   "variant_mode": res[t["point_id"]]["mode"]})
+    return out
+
+
+def _print_variant(v: dict) -> None:
+    print(f"reduced variant {v['model']} against the best full reference (re-run where logged, else stored):")
+    print(f"  all {v['n']} rows: default {v['default']} ({100 * v['default'] / v['n']:.1f} %), "
+          f"variant {v['variant']} ({100 * v['variant'] / v['n']:.1f} %)")
+    if v["rerun_n"]:
+        print(f"  the {v['rerun_n']} rows with a re-run full outcome: default {v['rerun_default']}, "
+              f"variant {v['rerun_variant']}")
+    gain = sum(c["variant"] == c["full"] for c in v["changed"])
+    loss = sum(c["default"] == c["full"] for c in v["changed"])
+    print(f"  {len(v['changed'])} outcomes changed: {gain} to the full outcome, {loss} away from it")
+
+
 def _print_rerun(rs: dict) -> None:
     tot = {k: sum(s[k] for s in rs["sources"]) for k in rs["sources"][0] if k != "source"} if rs["sources"] else {}
     for s in rs["sources"] + ([dict(tot, source="all")] if len(rs["sources"]) > 1 else []):
@@ -756,7 +804,8 @@ def main(argv=None) -> int:
     ap.add_argument("--reduced-against", metavar="JSON", default=None,
                     help="only re-run the reduced model against the stored full outcomes of an earlier run's JSON")
     ap.add_argument("--model", metavar="TOML", default=None,
-                    help="with --reduced-against: model design file for the reduced runs (default geometry/model.toml)")
+                    help="with --reduced-against, or --rerun-full --summary-only: model design file for the reduced runs "
+                         "(default geometry/model.toml)")
     ap.add_argument("--refine-disagreements", metavar="JSON", default=None,
                     help="only re-run the full model, refined, at the disagreements of an earlier run's JSON")
     ap.add_argument("--rerun-full", metavar="JSON", nargs="+", default=None,
@@ -773,8 +822,17 @@ def main(argv=None) -> int:
             print(f"--rerun-full: no such file {missing[0]}" if missing else "--rerun-full: needs --log JSONL",
                   file=sys.stderr)
             return 2
+        if a.model and not (a.summary_only and Path(a.model).is_file()):
+            print(f"--rerun-full --model: needs --summary-only and an existing file, got {a.model}", file=sys.stderr)
+            return 2
         done = _read_log(Path(a.log)) if a.summary_only else rerun_full(a.rerun_full, Path(a.log), a.workers)
         _print_rerun(rerun_summary(a.rerun_full, done))
+        if a.model:
+            v = variant_against_rerun(a.rerun_full, done, a.model, a.workers)
+            _print_variant(v)
+            if a.out != ap.get_default("out"):
+                Path(a.out).with_suffix(".json").write_text(json.dumps(v, indent=1, default=str))
+                print(f"wrote {Path(a.out).with_suffix('.json')}")
         return 0
 
     if a.refine_disagreements:

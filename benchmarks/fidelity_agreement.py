@@ -580,7 +580,9 @@ def _read_log(log: Path) -> dict:
 
 def _run_logged(tasks, log: Path, done: dict, workers: int | None, progress: bool) -> None:
     """Run ``tasks`` not yet in ``done``, appending each finished record to ``log`` at once
-    (flushed and fsynced) and to ``done``."""
+    (flushed and fsynced) and to ``done``. The log is opened for each record, so a file put in
+    its place meanwhile (a ``git stash``/``checkout`` of a committed log) gets the records, not
+    the unlinked old one."""
     import os
 
     todo = [t for t in tasks if t["point_id"] not in done]
@@ -591,21 +593,22 @@ def _run_logged(tasks, log: Path, done: dict, workers: int | None, progress: boo
     runner = make_runner(None, workers)
     t0, n = time.perf_counter(), [0]
     log.parent.mkdir(parents=True, exist_ok=True)
-    with open(log, "a") as fh:
-        def on_result(rec):
+
+    def on_result(rec):
+        with open(log, "a") as fh:
             fh.write(json.dumps(rec, sort_keys=True, default=str) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
-            done[rec["point_id"]] = rec
-            n[0] += 1
-            if progress:
-                print(f"  [{n[0]}/{len(todo)}] {rec['point_id']}: {rec['outcome']}/{rec['mode']} "
-                      f"{rec['wall_time_s']:.1f} s ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+        done[rec["point_id"]] = rec
+        n[0] += 1
+        if progress:
+            print(f"  [{n[0]}/{len(todo)}] {rec['point_id']}: {rec['outcome']}/{rec['mode']} "
+                  f"{rec['wall_time_s']:.1f} s ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
 
-        try:
-            runner.run(todo, on_result)
-        finally:
-            runner.close()
+    try:
+        runner.run(todo, on_result)
+    finally:
+        runner.close()
 
 
 def _rerun_rows(srcs):
@@ -619,7 +622,8 @@ def _rerun_rows(srcs):
                        _row_task(meta, sd, r, "full", "full", ov))
 
 
-def rerun_full(srcs, log: Path, workers: int | None = None, order_seed: int = 0, progress: bool = True) -> dict:
+def rerun_full(srcs, log: Path, workers: int | None = None, order_seed: int = 0, progress: bool = True,
+               prioritise=()) -> dict:
     """Re-run both fidelities (current code and design files) at every stored row of the earlier
     runs ``srcs``, resumably; returns ``{point_id: record}`` of every finished point.
 
@@ -628,10 +632,9 @@ def rerun_full(srcs, log: Path, workers: int | None = None, order_seed: int = 0,
     model version is refused. Order: all reduced impacts (cheap), then the full impacts of the
     rows where the reduced outcome differs from the stored full one, then the other full impacts
     in a fixed random order (``order_seed``), so a partial log samples the agreeing rows without
-    bias.
+    bias. ``prioritise``: full point ids to run before all others (e.g. the rows where a reduced
+    variant changes the outcome, ``--prioritise``); the random sample then counts the rest only.
     """
-    import random
-
     from cupmech.simulate.impact import MODEL_VERSION
 
     done = _read_log(log)
@@ -643,31 +646,50 @@ def rerun_full(srcs, log: Path, workers: int | None = None, order_seed: int = 0,
     if progress:
         print(f"{len(done)} of {2 * len(rows)} impacts already in {log}", file=sys.stderr, flush=True)
     _run_logged([red for *_, red, _ in rows], log, done, workers, progress)
-    first = [full for _, _, r, red, full in rows if done[red["point_id"]]["outcome"] != r["full_outcome"]]
-    rest = [full for _, _, r, red, full in rows if done[red["point_id"]]["outcome"] == r["full_outcome"]]
-    random.Random(order_seed).shuffle(rest)
+    first, rest = _rerun_order(rows, done, order_seed)
+    pri = set(prioritise)
+    first = [t for t in first + rest if t["point_id"] in pri] + [t for t in first if t["point_id"] not in pri]
+    rest = [t for t in rest if t["point_id"] not in pri]
     if progress:
-        print(f"full model: {len(first)} rows where the reduced model disagrees with the stored full outcome first, "
-              f"then {len(rest)}", file=sys.stderr, flush=True)
+        print(f"full model: {len(first)} rows first (prioritised, and where the reduced model disagrees with the "
+              f"stored full outcome), then {len(rest)}", file=sys.stderr, flush=True)
     _run_logged(first + rest, log, done, workers, progress)
     return done
 
 
-def rerun_summary(srcs, done: dict) -> dict:
-    """Agreement of the re-run reduced outcomes (else the stored ones) with the re-run full ones,
-    over the finished rows: per source, the rows where the reduced outcome differs from the stored
-    full one (re-run first) and the agreeing rows (a random sample while the run is partial), and
-    the full outcomes the re-run changed."""
-    out = {"sources": [], "changed": []}
+def _rerun_order(rows, done: dict, order_seed: int = 0):
+    """Full tasks of ``rows`` (``_rerun_rows``): those whose re-run reduced outcome (in ``done``)
+    differs from the stored full one, and the others in the fixed random order of the re-run."""
+    import random
+
+    first = [full for _, _, r, red, full in rows if done[red["point_id"]]["outcome"] != r["full_outcome"]]
+    rest = [full for _, _, r, red, full in rows if done[red["point_id"]]["outcome"] == r["full_outcome"]]
+    random.Random(order_seed).shuffle(rest)
+    return first, rest
+
+
+def rerun_summary(srcs, done: dict, order_seed: int = 0) -> dict:
+    """Agreement of the re-run reduced outcomes with the re-run full ones, per source: the rows
+    where the reduced outcome differs from the stored full one (re-run first), the agreeing rows
+    re-run so far, and an estimate for all rows while the run is partial: the rows not yet re-run
+    that agreed keep agreeing at the rate measured on the random sample (the agreeing rows in the
+    finished prefix of the re-run's random order, so prioritised rows do not bias it); plus the
+    full outcomes the re-run changed."""
+    rows = list(_rerun_rows(srcs))
+    if not all(red["point_id"] in done for *_, red, _ in rows):
+        raise SystemExit("--rerun-full: the log lacks reduced rows; run without --summary-only first")
+    _, rest = _rerun_order(rows, done, order_seed)
+    k = next((i for i, t in enumerate(rest) if t["point_id"] not in done), len(rest))
+    sample = {t["point_id"] for t in rest[:k]}
+    out = {"sources": [], "changed": [], "sample": len(sample), "sample_flips": 0}
     by_src: dict = {}
-    for src, sd, r, red, full in _rerun_rows(srcs):
+    for src, sd, r, red, full in rows:
         st = by_src.get(src)
         if st is None:
             st = by_src[src] = {"source": str(src), "n": 0, "finished": 0, "dis_n": 0, "dis_done": 0,
                                 "dis_now_agree": 0, "agree_done": 0, "agree_now_disagree": 0}
             out["sources"].append(st)
-        if red["point_id"] in done:  # the reduced outcome now (else the stored one)
-            r = dict(r, reduced_outcome=done[red["point_id"]]["outcome"])
+        r = dict(r, reduced_outcome=done[red["point_id"]]["outcome"])
         st["n"] += 1
         stored_dis = r["reduced_outcome"] != r["full_outcome"]
         st["dis_n"] += stored_dis
@@ -682,12 +704,42 @@ def rerun_summary(srcs, done: dict) -> dict:
         else:
             st["agree_done"] += 1
             st["agree_now_disagree"] += not now_agree
+            out["sample_flips"] += (not now_agree) and full["point_id"] in sample
         if rec["outcome"] != r["full_outcome"]:
             out["changed"].append({"source": str(src), "seed": sd, "gripper": r["gripper"], "index": r["index"],
                                    "dv_zs": r["dv_zs"], "dv_ys": r["dv_ys"], "phi_e_deg": r["phi_e_deg"],
                                    "reduced": r["reduced_outcome"], "full_stored": r["full_outcome"],
                                    "full_now": rec["outcome"], "full_now_mode": rec["mode"]})
+    rate = out["sample_flips"] / out["sample"] if out["sample"] else None
+    out["flip_rate"] = rate
+    for st in out["sources"]:
+        agree_left = (st["n"] - st["dis_n"]) - st["agree_done"]
+        known = st["dis_now_agree"] + st["agree_done"] - st["agree_now_disagree"]
+        st["estimate"] = known + agree_left * (1.0 - rate) if rate is not None else None
     return out
+
+
+def _print_rerun(rs: dict) -> None:
+    keys = ("n", "finished", "dis_n", "dis_done", "dis_now_agree", "agree_done", "agree_now_disagree", "estimate")
+    tot = {k: sum(s[k] for s in rs["sources"]) if rs["flip_rate"] is not None or k != "estimate" else None
+           for k in keys}
+    for s in rs["sources"] + ([dict(tot, source="all")] if len(rs["sources"]) > 1 else []):
+        stored = s["n"] - s["dis_n"]
+        line = (f"{s['source']}: {s['finished']}/{s['n']} re-run; stored agreement {stored}/{s['n']}; "
+                f"stored disagreements now agreeing {s['dis_now_agree']}/{s['dis_done']} (of {s['dis_n']}); "
+                f"stored agreements now disagreeing {s['agree_now_disagree']}/{s['agree_done']}")
+        if s["estimate"] is not None:
+            line += f"; estimated agreement {s['estimate']:.0f}/{s['n']} = {100 * s['estimate'] / s['n']:.1f} %"
+        print(line)
+    if rs["flip_rate"] is not None:
+        print(f"random sample: {rs['sample_flips']} of {rs['sample']} agreeing rows flipped "
+              f"(rate {100 * rs['flip_rate']:.2f} %, Wilson 95 % "
+              f"{100 * wilson(rs['sample_flips'], rs['sample'])[0]:.2f}-"
+              f"{100 * wilson(rs['sample_flips'], rs['sample'])[1]:.2f} %)")
+    for c in rs["changed"]:
+        print(f"  changed {Path(c['source']).stem} seed {c['seed']} {c['gripper']} #{c['index']} "
+              f"(dv_zs {c['dv_zs']:.2f}, dv_ys {c['dv_ys']:.2f}, phi_e {c['phi_e_deg']:.0f}): full {c['full_stored']} -> "
+              f"{c['full_now']}/{c['full_now_mode']}, reduced {c['reduced']}")
 
 
 def variant_against_rerun(srcs, done: dict, model, workers: int | None = None, progress: bool = False) -> dict:
@@ -702,7 +754,7 @@ def variant_against_rerun(srcs, done: dict, model, workers: int | None = None, p
              for *_, red, _ in rows]
     res = run_tasks(tasks, workers, progress)
     out = {"model": str(model), "n": 0, "rerun_n": 0, "default": 0, "variant": 0, "rerun_default": 0,
-           "rerun_variant": 0, "changed": []}
+           "rerun_variant": 0, "sources": {}, "changed": []}
     for (src, sd, r, red, full), t in zip(rows, tasks):
         rec = done.get(full["point_id"])
         ref = rec["outcome"] if rec else r["full_outcome"]
@@ -711,6 +763,10 @@ def variant_against_rerun(srcs, done: dict, model, workers: int | None = None, p
         out["n"] += 1
         out["default"] += dflt == ref
         out["variant"] += var == ref
+        st = out["sources"].setdefault(str(src), {"n": 0, "default": 0, "variant": 0})
+        st["n"] += 1
+        st["default"] += dflt == ref
+        st["variant"] += var == ref
         if rec:
             out["rerun_n"] += 1
             out["rerun_default"] += dflt == ref
@@ -730,27 +786,11 @@ def _print_variant(v: dict) -> None:
     if v["rerun_n"]:
         print(f"  the {v['rerun_n']} rows with a re-run full outcome: default {v['rerun_default']}, "
               f"variant {v['rerun_variant']}")
+    for src, st in v["sources"].items():
+        print(f"  {Path(src).stem}: default {st['default']}/{st['n']}, variant {st['variant']}/{st['n']}")
     gain = sum(c["variant"] == c["full"] for c in v["changed"])
     loss = sum(c["default"] == c["full"] for c in v["changed"])
     print(f"  {len(v['changed'])} outcomes changed: {gain} to the full outcome, {loss} away from it")
-
-
-def _print_rerun(rs: dict) -> None:
-    tot = {k: sum(s[k] for s in rs["sources"]) for k in rs["sources"][0] if k != "source"} if rs["sources"] else {}
-    for s in rs["sources"] + ([dict(tot, source="all")] if len(rs["sources"]) > 1 else []):
-        stored = s["n"] - s["dis_n"]
-        line = (f"{s['source']}: {s['finished']}/{s['n']} re-run; stored agreement {stored}/{s['n']}; "
-                f"stored disagreements now agreeing {s['dis_now_agree']}/{s['dis_done']} (of {s['dis_n']}); "
-                f"stored agreements now disagreeing {s['agree_now_disagree']}/{s['agree_done']}")
-        if s["agree_done"]:
-            rate = s["agree_now_disagree"] / s["agree_done"]
-            est = stored * (1.0 - rate) + s["dis_now_agree"]  # disagreements not yet re-run count as such
-            line += f"; estimated agreement {est:.0f}/{s['n']} = {100 * est / s['n']:.1f} %"
-        print(line)
-    for c in rs["changed"]:
-        print(f"  changed {Path(c['source']).stem} seed {c['seed']} {c['gripper']} #{c['index']} "
-              f"(dv_zs {c['dv_zs']:.2f}, dv_ys {c['dv_ys']:.2f}, phi_e {c['phi_e_deg']:.0f}): full {c['full_stored']} -> "
-              f"{c['full_now']}/{c['full_now_mode']}, reduced {c['reduced']}")
 
 
 def _print_recheck(rc: dict) -> None:
@@ -812,6 +852,8 @@ def main(argv=None) -> int:
                     help="only re-run the full model at every row of earlier runs' JSONs, resumably (--log)")
     ap.add_argument("--log", metavar="JSONL", default=None,
                     help="with --rerun-full: append-only log of finished impacts (resumes from it)")
+    ap.add_argument("--prioritise", metavar="JSON", nargs="*", default=[],
+                    help="with --rerun-full: run the full model first at the rows a --model variant output changed")
     ap.add_argument("--summary-only", action="store_true", help="with --rerun-full: only summarise the --log")
     a = ap.parse_args(argv)
     import os
@@ -825,7 +867,12 @@ def main(argv=None) -> int:
         if a.model and not (a.summary_only and Path(a.model).is_file()):
             print(f"--rerun-full --model: needs --summary-only and an existing file, got {a.model}", file=sys.stderr)
             return 2
-        done = _read_log(Path(a.log)) if a.summary_only else rerun_full(a.rerun_full, Path(a.log), a.workers)
+        pri = []
+        for pf in a.prioritise:
+            pri += [f"{c['gripper']}/{c['index']:03d}/full-seed{c['seed']}"
+                    for c in json.loads(Path(pf).read_text())["changed"]]
+        done = (_read_log(Path(a.log)) if a.summary_only
+                else rerun_full(a.rerun_full, Path(a.log), a.workers, prioritise=pri))
         _print_rerun(rerun_summary(a.rerun_full, done))
         if a.model:
             v = variant_against_rerun(a.rerun_full, done, a.model, a.workers)

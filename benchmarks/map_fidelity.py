@@ -12,6 +12,12 @@ attitude window (:func:`cupmech.classify.attitude_window`) and the feasibility r
 differs. The full model runs with ``model:lip.elements = --lip-elements`` (4: as the fidelity
 sets; 0: the design file's 8). About 12 min on 2 cores at 4 elements.
 
+``--reduced-against JSON [--model TOML]`` re-runs only the reduced model (optionally with another
+model design file, e.g. a reduced-lip option switched in a copy of ``geometry/model.toml``) and
+compares it with the full cells stored in an earlier run's JSON (valid while the full model is
+unchanged since; its model version is printed); about 1 min per angle. It writes nothing unless
+``--out`` is given.
+
 Writes ``OUT.json`` (every point of both fidelities and the summary) and ``OUT.md``; ``OUT`` is
 ``benchmarks/results/map_fidelity`` at 70 deg and ``map_fidelity_<phi_s>`` at other angles.
 """
@@ -122,12 +128,45 @@ def write_markdown(path: Path, meta: dict, summary: dict, points) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
+def _reduced_against(src: Path, model, workers: int, out) -> int:
+    """The reduced model (with the model file ``model``, else the design files) on the lattice of
+    the stored map ``src``, against its stored full cells."""
+    from cupmech.simulate import MODEL_VERSION
+
+    d = json.loads(src.read_text())
+    meta, stored = d["meta"], d["results"]
+    points = lattice()
+    tasks = [t for t in make_tasks(points, meta["lip_elements"], meta["phi_s_deg"]) if t["fidelity"] == "reduced"]
+    for t in tasks:
+        if model:
+            t["model"] = str(model)
+    results = dict(stored, **run_tasks(tasks, workers=workers))
+    summary = summarise(points, results)
+    print(f"full cells: {src} ({meta['model_version']}); reduced now: {MODEL_VERSION}"
+          f"{', model file ' + str(model) if model else ''}; phi_s = {meta['phi_s_deg']:g} deg")
+    for st, s in summary.items():
+        old = d["summary"][st]
+        print(f"{st}: {s['agree']}/{s['n']} cells agree (stored {old['agree']}); window reduced "
+              f"{s['reduced']['attitude_window_deg']} (stored {old['reduced']['attitude_window_deg']}) full "
+              f"{s['full']['attitude_window_deg']}; rectangle reduced {_size(s['reduced']['rectangle'])} (stored "
+              f"{_size(old['reduced']['rectangle'])}) full {_size(s['full']['rectangle'])}")
+    if out:
+        Path(out).with_suffix(".json").write_text(json.dumps(
+            {"source": str(src), "model": str(model) if model else None, "model_version": MODEL_VERSION,
+             "summary": summary}, indent=1, default=float))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--phi-s", type=float, default=70.0, help="surface inclination [deg], 0..90")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--lip-elements", type=int, default=4)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--reduced-against", metavar="JSON", default=None,
+                    help="re-run only the reduced model against the full cells of an earlier run's JSON")
+    ap.add_argument("--model", metavar="TOML", default=None,
+                    help="with --reduced-against: model design file for the reduced runs")
     a = ap.parse_args(argv)
     from cupmech.errors import CupmechInputError
 
@@ -138,9 +177,16 @@ def main(argv=None) -> int:
             raise CupmechInputError(f"--workers: must be in [1, 64], got {a.workers}")
         if not (a.lip_elements == 0 or 2 <= a.lip_elements <= 64):
             raise CupmechInputError(f"--lip-elements: must be 0 (design file) or in [2, 64], got {a.lip_elements}")
+        for name, f in (("--reduced-against", a.reduced_against), ("--model", a.model)):
+            if f is not None and not Path(f).is_file():
+                raise CupmechInputError(f"{name}: no such file {f}")
+        if a.model and not a.reduced_against:
+            raise CupmechInputError("--model: only with --reduced-against")
     except CupmechInputError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    if a.reduced_against:
+        return _reduced_against(Path(a.reduced_against), a.model, a.workers, a.out)
     import os
     import platform
 

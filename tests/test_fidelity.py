@@ -559,3 +559,53 @@ def test_reference_convergence_counts_the_three_way_agreement(tmp_path):
     assert (g["split_points"], g["reduced_sides_with_fine"], g["reduced_sides_with_coarse"]) == (1, 1, 0)
     assert "| 47 | md_gripper | 3 |" in out.with_suffix(".md").read_text()
     assert rcv.main(["--fine", str(tmp_path / "missing.json"), "--coarse", str(coarse)]) == 2
+
+
+def test_rerun_full_logs_resumes_and_judges_a_variant_against_the_new_reference(tmp_path):
+    """``--rerun-full``: both fidelities re-run at every stored row into an append-only log, the
+    stored disagreement's full impact first; a re-start runs nothing more, a torn last line is
+    skipped, a log of another model version is refused. The stored full outcome of row 1 is
+    wrong on purpose (the same nominal Conv-Cups impact as row 0, which holds), so the re-run must
+    change it and count the stored disagreement as agreeing now. ``--model`` with a dynamic phase
+    ended after 5 ms judges a variant that cannot hold: 0 of 2 against the default's 2."""
+    import re
+
+    from cupmech.design.loader import geometry_dir
+
+    def row(i, full):
+        return {"gripper": "conv_cups", "index": i, "dv_zs": -0.5, "dv_ys": 0.3, "phi_e_deg": 0.0,
+                "full_outcome": full, "full_mode": "?", "reduced_outcome": "success", "reduced_mode": "held"}
+    src = tmp_path / "fid.json"
+    src.write_text(json.dumps({"meta": {"seed": 3, "phi_s_deg": 70.0, "lip_elements": 4},
+                               "rows": [row(0, "success"), row(1, "a_failure")], "summary": {}}))
+    log = tmp_path / "log.jsonl"
+    done = fa.rerun_full([src], log, workers=1, progress=False)
+    ids = [json.loads(line)["point_id"] for line in log.read_text().splitlines()]
+    assert ids == ["conv_cups/000/reduced-seed3", "conv_cups/001/reduced-seed3", "conv_cups/001/full-seed3",
+                   "conv_cups/000/full-seed3"]
+    assert {done[i]["outcome"] for i in ids} == {"success"}
+    rs = fa.rerun_summary([src], done)
+    (st,) = rs["sources"]
+    assert (st["dis_n"], st["dis_now_agree"], st["agree_done"], st["agree_now_disagree"]) == (1, 1, 1, 0)
+    assert st["estimate"] == 2 and rs["sample"] == 1 and rs["flip_rate"] == 0.0
+    assert [(c["index"], c["full_stored"], c["full_now"]) for c in rs["changed"]] == [(1, "a_failure", "success")]
+
+    with open(log, "a") as fh:
+        fh.write('{"point_id": "torn')                              # a killed run's last line
+    assert fa._read_log(log) == done
+    fa.rerun_full([src], log, workers=1, progress=False)
+    assert len(log.read_text().splitlines()) == 5                     # nothing re-run
+
+    text = (geometry_dir() / "model.toml").read_text()
+    short, n = re.subn(r"^end_time = \{ value = [0-9.]+", "end_time = { value = 0.005", text, flags=re.M)
+    assert n == 1
+    model = tmp_path / "model.toml"
+    model.write_text(short)
+    v = fa.variant_against_rerun([src], done, model, workers=1)
+    assert (v["n"], v["default"], v["variant"], v["rerun_n"]) == (2, 2, 0, 2)
+    assert len(v["changed"]) == 2 and all(c["full"] == "success" for c in v["changed"])
+
+    other = tmp_path / "other.jsonl"
+    other.write_text(json.dumps(dict(done[ids[0]], model_version="impact-0.0.0")) + "\n")
+    with pytest.raises(SystemExit):
+        fa.rerun_full([src], other, workers=1, progress=False)

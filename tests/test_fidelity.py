@@ -236,7 +236,7 @@ def _full_model(gripper="conv_cups.toml", **kw):
 def test_full_timed_network_integrates_elapsed_time_once():
     """The pneumatics wrapper advances by the time since its last advance: a retried step (same
     start time) and the first call integrate nothing, a halved step integrates half; the gauges
-    are those of the last advance."""
+    are those of the last advance, and the predicted ones extrapolate its rate."""
     from cupmech.model.impact_full import _TimedNetwork
 
     class Net:
@@ -259,6 +259,9 @@ def test_full_timed_network_integrates_elapsed_time_once():
         w.done(dt)
     assert steps == pytest.approx([1e-4, 0.5e-4, 1e-4])
     assert w.chamber_gauges() == [-3.0] and w.line_gauge() == -1.0
+    # the lips' load is taken ahead with the last advance's rate: -2 -> -3 Pa over 1e-4 s
+    assert w.predicted_gauges(0.5e-4) == pytest.approx([-3.5])
+    assert w.predicted_gauges(0.0) == [-3.0]
 
 
 def test_full_builds_lips_only_near_the_surface_and_keeps_the_mass():

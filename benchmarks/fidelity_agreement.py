@@ -681,7 +681,7 @@ def rerun_summary(srcs, done: dict, order_seed: int = 0) -> dict:
     _, rest = _rerun_order(rows, done, order_seed)
     k = next((i for i, t in enumerate(rest) if t["point_id"] not in done), len(rest))
     sample = {t["point_id"] for t in rest[:k]}
-    out = {"sources": [], "changed": [], "sample": len(sample), "sample_flips": 0}
+    out = {"sources": [], "changed": [], "sample": len(sample), "sample_flips": 0, "classes": {}}
     by_src: dict = {}
     for src, sd, r, red, full in rows:
         st = by_src.get(src)
@@ -698,6 +698,11 @@ def rerun_summary(srcs, done: dict, order_seed: int = 0) -> dict:
             continue
         st["finished"] += 1
         now_agree = rec["outcome"] == r["reduced_outcome"]
+        if not now_agree:
+            red_rec = done[red["point_id"]]
+            cls = (f"{r['gripper']}: full {rec['outcome']}/{rec['mode']}, "
+                   f"reduced {red_rec['outcome']}/{red_rec['mode']}")
+            out["classes"][cls] = out["classes"].get(cls, 0) + 1
         if stored_dis:
             st["dis_done"] += 1
             st["dis_now_agree"] += now_agree
@@ -736,6 +741,10 @@ def _print_rerun(rs: dict) -> None:
               f"(rate {100 * rs['flip_rate']:.2f} %, Wilson 95 % "
               f"{100 * wilson(rs['sample_flips'], rs['sample'])[0]:.2f}-"
               f"{100 * wilson(rs['sample_flips'], rs['sample'])[1]:.2f} %)")
+    if rs["classes"]:
+        print("disagreements with a re-run full outcome, by class:")
+        for cls, n in sorted(rs["classes"].items(), key=lambda kv: -kv[1]):
+            print(f"  {n:4d}  {cls}")
     for c in rs["changed"]:
         print(f"  changed {Path(c['source']).stem} seed {c['seed']} {c['gripper']} #{c['index']} "
               f"(dv_zs {c['dv_zs']:.2f}, dv_ys {c['dv_ys']:.2f}, phi_e {c['phi_e_deg']:.0f}): full {c['full_stored']} -> "

@@ -590,7 +590,7 @@ def test_rerun_full_logs_resumes_and_judges_a_variant_against_the_new_reference(
     rs = fa.rerun_summary([src], done)
     (st,) = rs["sources"]
     assert (st["dis_n"], st["dis_now_agree"], st["agree_done"], st["agree_now_disagree"]) == (1, 1, 1, 0)
-    assert st["estimate"] == 2 and rs["sample"] == 1 and rs["flip_rate"] == 0.0
+    assert st["estimate"] == 2 and rs["sample"] == 1 and rs["flip_rate"] == 0.0 and rs["classes"] == {}
     assert [(c["index"], c["full_stored"], c["full_now"]) for c in rs["changed"]] == [(1, "a_failure", "success")]
 
     with open(log, "a") as fh:

@@ -117,8 +117,9 @@ def make_tasks(points, grippers=GRIPPERS, *, phi_s_deg: float = 70.0, lip_elemen
     return tasks
 
 
-def run_tasks(tasks, workers: int | None = None, progress: bool = True) -> dict:
-    """Run ``tasks`` with the study runner; returns ``{point_id: result dict}``."""
+def run_tasks(tasks, workers: int | None = None, progress: bool = True, on_record=None) -> dict:
+    """Run ``tasks`` with the study runner; returns ``{point_id: result dict}``. ``on_record``:
+    called with each result as it arrives (before the progress line)."""
     from cupmech.study.execute import make_runner
 
     runner = make_runner(None, workers)
@@ -127,6 +128,8 @@ def run_tasks(tasks, workers: int | None = None, progress: bool = True) -> dict:
     clean = [{k: v for k, v in t.items() if not k.startswith("_")} for t in tasks]
 
     def on_result(rec):
+        if on_record is not None:
+            on_record(rec)
         out[rec["point_id"]] = rec
         if progress:
             print(f"  [{len(out)}/{len(clean)}] {rec['point_id']}: {rec['outcome']}/{rec['mode']} "
@@ -495,11 +498,16 @@ def _stored_sets(src: Path):
     return meta, sets
 
 
+def _row_id(gripper: str, index: int, tag: str, seed: int) -> str:
+    """Point id ``gripper/index/tag-seedS`` of a stored row re-run by the tools below."""
+    return f"{gripper}/{index:03d}/{tag}-seed{seed}"
+
+
 def _row_task(meta: dict, seed: int, row: dict, fidelity: str, tag: str, overrides=None, model=None) -> dict:
     """Study-runner task re-running the stored ``row`` of set ``seed`` at ``fidelity`` (point id
     ``gripper/index/tag-seedS``); ``model``: another model design file (default ``geometry/model.toml``)."""
     extra = {"model": str(model)} if model else {}
-    return {**extra, "point_id": f"{row['gripper']}/{row['index']:03d}/{tag}-seed{seed}", "simulator": SIMULATOR,
+    return {**extra, "point_id": _row_id(row["gripper"], row["index"], tag, seed), "simulator": SIMULATOR,
             "gripper": f"{row['gripper']}.toml", "phi_s": math.radians(meta["phi_s_deg"]), "surface_speed": 0.0,
             "dv_ys": row["dv_ys"], "dv_zs": row["dv_zs"], "phi_e": math.radians(row["phi_e_deg"]),
             "fidelity": fidelity, "overrides": overrides or None, "seed": 0}
@@ -518,7 +526,7 @@ def reduced_recheck(src: Path, workers: int | None = None, progress: bool = Fals
     for sd, rows in sets.items():
         new = []
         for r in rows:
-            x = res[f"{r['gripper']}/{r['index']:03d}/reduced-seed{sd}"]
+            x = res[_row_id(r["gripper"], r["index"], "reduced", sd)]
             out.setdefault("model_version", x.get("model_version"))
             new.append(dict(r, reduced_outcome=x["outcome"], reduced_mode=x["mode"],
                             stored_reduced_outcome=r["reduced_outcome"]))
@@ -558,7 +566,7 @@ def refine_disagreements(src: Path, workers: int | None = None, progress: bool =
         row = {"seed": sd, "gripper": r["gripper"], "index": r["index"], "dv_zs": r["dv_zs"], "dv_ys": r["dv_ys"],
                "phi_e_deg": r["phi_e_deg"], "reduced_outcome": r["reduced_outcome"], "full_outcome": r["full_outcome"]}
         for tag in variants:
-            row[f"{tag}_outcome"] = res[f"{r['gripper']}/{r['index']:03d}/{tag}-seed{sd}"]["outcome"]
+            row[f"{tag}_outcome"] = res[_row_id(r["gripper"], r["index"], tag, sd)]["outcome"]
         row["reference_robust"] = all(row[f"{t}_outcome"] == r["full_outcome"] for t in variants)
         out.append(row)
     return out
@@ -588,27 +596,16 @@ def _run_logged(tasks, log: Path, done: dict, workers: int | None, progress: boo
     todo = [t for t in tasks if t["point_id"] not in done]
     if not todo:
         return
-    from cupmech.study.execute import make_runner
-
-    runner = make_runner(None, workers)
-    t0, n = time.perf_counter(), [0]
     log.parent.mkdir(parents=True, exist_ok=True)
 
-    def on_result(rec):
+    def append(rec):
         with open(log, "a") as fh:
             fh.write(json.dumps(rec, sort_keys=True, default=str) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
         done[rec["point_id"]] = rec
-        n[0] += 1
-        if progress:
-            print(f"  [{n[0]}/{len(todo)}] {rec['point_id']}: {rec['outcome']}/{rec['mode']} "
-                  f"{rec['wall_time_s']:.1f} s ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
 
-    try:
-        runner.run(todo, on_result)
-    finally:
-        runner.close()
+    run_tasks(todo, workers, progress, on_record=append)
 
 
 def _rerun_rows(srcs):
@@ -725,9 +722,9 @@ def rerun_summary(srcs, done: dict, order_seed: int = 0) -> dict:
 
 
 def _print_rerun(rs: dict) -> None:
-    keys = ("n", "finished", "dis_n", "dis_done", "dis_now_agree", "agree_done", "agree_now_disagree", "estimate")
-    tot = {k: sum(s[k] for s in rs["sources"]) if rs["flip_rate"] is not None or k != "estimate" else None
-           for k in keys}
+    keys = ("n", "finished", "dis_n", "dis_done", "dis_now_agree", "agree_done", "agree_now_disagree")
+    tot = {k: sum(s[k] for s in rs["sources"]) for k in keys}
+    tot["estimate"] = None if rs["flip_rate"] is None else sum(s["estimate"] for s in rs["sources"])
     for s in rs["sources"] + ([dict(tot, source="all")] if len(rs["sources"]) > 1 else []):
         stored = s["n"] - s["dis_n"]
         line = (f"{s['source']}: {s['finished']}/{s['n']} re-run; stored agreement {stored}/{s['n']}; "
@@ -878,7 +875,7 @@ def main(argv=None) -> int:
             return 2
         pri = []
         for pf in a.prioritise:
-            pri += [f"{c['gripper']}/{c['index']:03d}/full-seed{c['seed']}"
+            pri += [_row_id(c["gripper"], c["index"], "full", c["seed"])
                     for c in json.loads(Path(pf).read_text())["changed"]]
         done = (_read_log(Path(a.log)) if a.summary_only
                 else rerun_full(a.rerun_full, Path(a.log), a.workers, prioritise=pri))

@@ -179,11 +179,9 @@ def test_reduced_recheck_compares_the_reduced_model_with_stored_full_outcomes(tm
     assert rc["source_model_version"] == "stored" and rc["model_version"].startswith("impact-")
 
 
-def test_reduced_recheck_runs_the_reduced_model_with_another_model_file(tmp_path):
-    """``--reduced-against --model TOML``: the reduced runs use the given model design file. A copy
-    of ``geometry/model.toml`` whose dynamic phase ends 5 ms after the start cannot hold the
-    paper's nominal MD-Gripper impact, which the design file's model holds; a missing file is
-    one line and exit code 2."""
+def _short_dynamic_phase_model(tmp_path):
+    """A copy of ``geometry/model.toml`` whose dynamic phase ends 5 ms after the start (no impact
+    can be held in it), written to ``tmp_path``."""
     import re
 
     from cupmech.design.loader import geometry_dir
@@ -193,6 +191,15 @@ def test_reduced_recheck_runs_the_reduced_model_with_another_model_file(tmp_path
     assert n == 1
     model = tmp_path / "model.toml"
     model.write_text(short)
+    return model
+
+
+def test_reduced_recheck_runs_the_reduced_model_with_another_model_file(tmp_path):
+    """``--reduced-against --model TOML``: the reduced runs use the given model design file. A copy
+    of ``geometry/model.toml`` whose dynamic phase ends 5 ms after the start cannot hold the
+    paper's nominal MD-Gripper impact, which the design file's model holds; a missing file is
+    one line and exit code 2."""
+    model = _short_dynamic_phase_model(tmp_path)
     src = tmp_path / "fid.json"
     src.write_text(json.dumps({"meta": {"seed": 3, "phi_s_deg": 70.0, "model_version": "stored"},
                                "rows": [{"gripper": "md_gripper", "index": 0, "dv_zs": -0.5, "dv_ys": 0.3,
@@ -571,10 +578,6 @@ def test_rerun_full_logs_resumes_and_judges_a_variant_against_the_new_reference(
     wrong on purpose (the same nominal Conv-Cups impact as row 0, which holds), so the re-run must
     change it and count the stored disagreement as agreeing now. ``--model`` with a dynamic phase
     ended after 5 ms judges a variant that cannot hold: 0 of 2 against the default's 2."""
-    import re
-
-    from cupmech.design.loader import geometry_dir
-
     def row(i, full):
         return {"gripper": "conv_cups", "index": i, "dv_zs": -0.5, "dv_ys": 0.3, "phi_e_deg": 0.0,
                 "full_outcome": full, "full_mode": "?", "reduced_outcome": "success", "reduced_mode": "held"}
@@ -599,11 +602,7 @@ def test_rerun_full_logs_resumes_and_judges_a_variant_against_the_new_reference(
     fa.rerun_full([src], log, workers=1, progress=False)
     assert len(log.read_text().splitlines()) == 5                     # nothing re-run
 
-    text = (geometry_dir() / "model.toml").read_text()
-    short, n = re.subn(r"^end_time = \{ value = [0-9.]+", "end_time = { value = 0.005", text, flags=re.M)
-    assert n == 1
-    model = tmp_path / "model.toml"
-    model.write_text(short)
+    model = _short_dynamic_phase_model(tmp_path)
     v = fa.variant_against_rerun([src], done, model, workers=1)
     assert (v["n"], v["default"], v["variant"], v["rerun_n"]) == (2, 2, 0, 2)
     assert len(v["changed"]) == 2 and all(c["full"] == "success" for c in v["changed"])

@@ -6,10 +6,12 @@ law (``model.reduced_lip.sealed_edge = "ancf_pull"``) and seal-first vacuum shar
 * ``test_closed_form_*``: pressed only, the return branch changes nothing; released by ``u``
   the edge force is the loading table's less ``(1 - exp(-u / u_s))`` times the tabulated
   deficits, exactly; the sealed edge lets go at the tabulated opening height (at the table's
-  angles and vacuum levels, to one pull step) and carries the tabulated force shape;
+  angles and vacuum levels, to one pull step) and carries the tabulated force shape; pulled at
+  one of the rate table's speeds it lets go at that speed's height
+  (``sealed_edge = "ancf_pull_rate"``), at the static table's speed at the static height;
   an edge pressed under the vacuum carries ``dp w l(d, beta)`` of the seal-first table more
   than without;
-* ``test_validation_*``: off the tables' grids (50 kPa, 30 deg), against the ANCF lip edge in
+* ``test_validation_*``: off the tables' grids (50 kPa, 30 deg; 70 kPa, 0.6 m/s), against the ANCF lip edge in
   the same experiments (:func:`cupmech.model.lipfit._edge_cycle`,
   :func:`cupmech.model.lipfit.sealed_edge_pull`, :func:`cupmech.model.lipfit._seal_first_share`);
 * ``test_bad_*``: a malformed table gets one clear line.
@@ -25,9 +27,9 @@ import pytest
 import cupmech
 from cupmech.design.overrides import override
 from cupmech.errors import CupmechInputError
-from cupmech.model.cup import lip_return_branch, lip_seal_first_share, lip_sealed_edge, lip_table
-from cupmech.model.lipfit import (_edge_cycle, _seal_first_share, reduced_edge_cycle, reduced_sealed_edge_pull,
-                                   sealed_edge_pull)
+from cupmech.model.cup import lip_return_branch, lip_seal_first_share, lip_sealed_edge, lip_sealed_rate, lip_table
+from cupmech.model.lipfit import (SEALED_LIP_ELEMENTS, _edge_cycle, _seal_first_share, reduced_edge_cycle,
+                                   reduced_sealed_edge_pull, sealed_edge_pull)
 
 DEPTHS_MM = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
 
@@ -70,6 +72,27 @@ def test_closed_form_sealed_edge_lets_go_at_the_tabulated_height(beta_deg, dp):
     assert h_free != pytest.approx(h, abs=5 * step)
 
 
+@pytest.mark.parametrize("beta_deg, dp, speed", [(35.0, 80e3, 0.4), (25.0, 60e3, 0.8), (15.0, 100e3, 1.2)])
+def test_closed_form_fast_sealed_edge_lets_go_at_the_rate_tables_height(beta_deg, dp, speed):
+    ang, dps, _, _ = lip_sealed_edge()
+    speeds, rows = lip_sealed_rate()
+    i, j = [round(math.degrees(a), 6) for a in ang].index(beta_deg), list(dps).index(dp)
+    k = list(speeds).index(speed)
+    step = 2e-5
+    h, _ = reduced_sealed_edge_pull(beta_deg, dp, speed=speed, step=step, model=_model(sealed_edge="ancf_pull_rate"))
+    assert rows[k * len(ang) + i][j] <= h <= rows[k * len(ang) + i][j] + 2 * speed * step
+
+
+def test_closed_form_rate_table_at_the_static_speed_is_the_static_table():
+    ang, _, h_open, _ = lip_sealed_edge()
+    speeds, rows = lip_sealed_rate()
+    assert speeds[0] == pytest.approx(0.02)                  # the static pull's speed
+    assert np.asarray(rows[:len(ang)]) == pytest.approx(np.asarray(h_open), rel=1e-6)
+    h_rate, _ = reduced_sealed_edge_pull(35.0, 60e3, model=_model(sealed_edge="ancf_pull_rate"))
+    h_static, _ = reduced_sealed_edge_pull(35.0, 60e3, model=_model(sealed_edge="ancf_pull"))
+    assert h_rate == pytest.approx(h_static, rel=1e-9)
+
+
 def test_closed_form_sealed_edge_force_follows_the_tabulated_shape():
     ang, dps, h_open, shape = lip_sealed_edge()
     i, j = 3, 2                                   # 35 deg, 60 kPa
@@ -99,12 +122,25 @@ def test_validation_release_against_the_ancf_lip_off_the_fitted_vacuum_levels():
 
 def test_validation_sealed_edge_against_the_ancf_lip_off_the_grid():
     """30 deg and 50 kPa lie between the table's angles and vacuum levels: the reduced edge lets
-    go within 0.3 mm (six ANCF pull steps) of the ANCF edge, where the free-reach law is further off."""
-    h_full, _ = sealed_edge_pull(30.0, 50e3)
+    go within 0.3 mm (six ANCF pull steps) of the ANCF edge (8 elements: 4.44 against 4.55 mm),
+    where the free-reach law is further off (4.14 mm)."""
+    h_full, _ = sealed_edge_pull(30.0, 50e3, lip_elements=SEALED_LIP_ELEMENTS)
     h_red, _ = reduced_sealed_edge_pull(30.0, 50e3, model=_model(sealed_edge="ancf_pull"))
     h_free, _ = reduced_sealed_edge_pull(30.0, 50e3, model=_model(sealed_edge="free_reach"))
     assert abs(h_red - h_full) < 0.3e-3, (h_red, h_full)
     assert abs(h_red - h_full) < abs(h_free - h_full), (h_red, h_free, h_full)
+
+
+def test_validation_fast_sealed_edge_against_the_ancf_lip_off_the_grid():
+    """Pulled at 0.6 m/s (between the rate table's speeds) at 30 deg and 70 kPa (between its
+    angles and vacuum levels): the ANCF edge lags the receding surface and lets go higher than
+    when pulled slowly (8 elements: 4.80 against 4.60 mm); the rate law lets go within 0.15 mm
+    (three ANCF pull steps) of it (4.74 mm) and closer than the static law (4.53 mm)."""
+    h_full, _ = sealed_edge_pull(30.0, 70e3, speed=0.6, lip_elements=SEALED_LIP_ELEMENTS)
+    h_rate, _ = reduced_sealed_edge_pull(30.0, 70e3, speed=0.6, step=2e-5, model=_model(sealed_edge="ancf_pull_rate"))
+    h_static, _ = reduced_sealed_edge_pull(30.0, 70e3, speed=0.6, step=2e-5, model=_model(sealed_edge="ancf_pull"))
+    assert abs(h_rate - h_full) < 0.15e-3, (h_rate, h_full)
+    assert abs(h_rate - h_full) < abs(h_static - h_full), (h_rate, h_static, h_full)
 
 
 @pytest.mark.parametrize("beta_deg", [25.0, 35.0, 45.0])
@@ -141,6 +177,7 @@ def test_validation_seal_first_share_against_the_ancf_lip_off_the_grid(beta_deg,
     ({"return_force_deficit_N": [0.1, 0.2]}, "return_force_deficit_N"),
     ({"return_stick_m": -1.0}, "return_stick_m"),
     ({"sealed_open_height_m": [[0.003]]}, "sealed_edge_angle_rad"),
+    ({"sealed_open_speed_m_s": [0.4, 0.2]}, "sealed_open_speed_m_s"),
     ({"seal_first_angle_rad": [0.1, 0.3, 0.4]}, "seal_first_angle_rad"),
 ])
 def test_bad_lip_table_is_one_clear_line(tmp_path, patch, field):

@@ -347,8 +347,10 @@ class ModelReducedLip(_Section):
     hysteresis: Literal["ancf_return", "none"] = "none"
     #: when a sealed lip edge short of the surface lets go and what it carries on the way:
     #: "ancf_pull" = the ANCF lip edge pulled off (lip table sealed_*), "free_reach" = the free
-    #: lip's reach under the vacuum (geometry/model.toml)
-    sealed_edge: Literal["ancf_pull", "free_reach"] = "free_reach"
+    #: lip's reach under the vacuum, "ancf_pull_rate" = "ancf_pull" with the opening height of
+    #: the ANCF edge pulled off at the speed at which the edge rises (lip table
+    #: sealed_open_*_speed*; geometry/model.toml)
+    sealed_edge: Literal["ancf_pull", "ancf_pull_rate", "free_reach"] = "free_reach"
     #: the vacuum share of a lip edge: "aligned" = the aligned cup's pressure_length_m (the vacuum
     #: on while pressed), "seal_first" = sealed first, then the vacuum, by the lip's angle to the
     #: surface (lip table seal_first_*; geometry/model.toml), "seal_first_steep" = aligned for lips

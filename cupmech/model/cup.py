@@ -200,6 +200,8 @@ class CupConstants:
     se_dp: tuple = ()
     se_open: tuple = ()
     se_shape: tuple = ()
+    se_speed: tuple = ()
+    se_open_v: tuple = ()
     tab_la: tuple = ()
     tab_lr: tuple = ()
     free_steep: bool = False
@@ -291,10 +293,19 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         rn, rls, rs = lip_return_branch(rl.table)
         if rn:
             consts = replace(consts, tab_rn=rn, tab_rl=rls, ret_stick=rs)
-    if rl.law == "ancf_table" and rl.sealed_edge == "ancf_pull":
+    if rl.law == "ancf_table" and rl.sealed_edge in ("ancf_pull", "ancf_pull_rate"):
         sa, sd, so, sf = lip_sealed_edge(rl.table)
         if sa:
             consts = replace(consts, se_angle=sa, se_dp=sd, se_open=so, se_shape=sf)
+        if sa and rl.sealed_edge == "ancf_pull_rate":
+            vs, vo = lip_sealed_rate(rl.table)
+            if not vs:
+                from cupmech.errors import CupmechInputError
+
+                raise CupmechInputError(f"model.reduced_lip.sealed_edge = 'ancf_pull_rate' needs the lip table's "
+                                        f"sealed_open_speed_m_s block, which {rl.table} lacks (python -m "
+                                        "cupmech.model.lipfit --write --only sealed_rate)")
+            consts = replace(consts, se_speed=vs, se_open_v=vo)
     if rl.law == "ancf_table" and rl.pressure_share in ("seal_first", "seal_first_steep"):
         la, lr = lip_seal_first_share(rl.table)
         if la:
@@ -445,7 +456,21 @@ def _lip_table_cached(path: str, mtime: float):
                or any(not math.isfinite(x) for r in gr for x in r)):
         raise CupmechInputError(f"{path}: pull_growth_m3 needs >= 2 rows of len(reach_dp_Pa) finite values (the first "
                                 "all 0, at lift 0) and pull_growth_lift_step_m > 0")
-    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf), (la, lr), (gs, gr)
+    # optional: the sealed edge's opening height by the speed at which the surface recedes
+    # (lip pulls at sealed_open_speed_m_s; one row per speed and angle, speed-major, over the
+    # vacuum levels sealed_edge_dp_Pa)
+    try:
+        vs = tuple(float(x) for x in raw.get("sealed_open_speed_m_s", ()))
+        vo = tuple(tuple(float(x) for x in row) for row in raw.get("sealed_open_height_by_speed_m", ()))
+    except (TypeError, ValueError):
+        raise CupmechInputError(f"{path}: sealed_open_speed_m_s and sealed_open_height_by_speed_m must be numeric") from None
+    if vs or vo:
+        if (not sa or len(vs) < 2 or len(vs) > len(d) or vs[0] <= 0.0 or any(b <= a for a, b in zip(vs, vs[1:]))
+                or len(vo) != len(vs) * len(sa) or any(len(r) != len(sd) or any(not x > 0.0 for x in r) for r in vo)):
+            raise CupmechInputError(f"{path}: sealed_open_speed_m_s needs 2 .. len(depth_m) increasing speeds > 0 and "
+                                    "sealed_open_height_by_speed_m one row of heights > 0 over sealed_edge_dp_Pa per speed "
+                                    "and sealed_edge_angle_rad (speed-major)")
+    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf), (la, lr), (gs, gr), (vs, vo)
 
 
 def _angle_rows(raw, path, angle_key: str, rows_key: str, n: int, what: str, zero_first: bool = False):
@@ -488,6 +513,13 @@ def lip_sealed_edge(name: str = "reduced_lip_table.toml"):
     [1] (rows per angle and vacuum))`` of the reduced lip table's sealed-edge law (all empty
     when the table has none): :func:`cupmech.model.lipfit.sealed_edge_from_full`."""
     return _lip_table_file(name)[9]
+
+
+def lip_sealed_rate(name: str = "reduced_lip_table.toml"):
+    """``(speeds [m/s], opening heights [m] (rows per speed and angle, speed-major, over the
+    sealed-edge vacuum levels))`` of the reduced lip table's rate-dependent sealed-edge opening
+    (both empty when the table has none): :func:`cupmech.model.lipfit.sealed_open_by_speed`."""
+    return _lip_table_file(name)[12]
 
 
 def lip_seal_first_share(name: str = "reduced_lip_table.toml"):
@@ -567,7 +599,8 @@ _C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 52, 53, 54, 55
 _C_FREE_STEEP = 56
 _C_LB_STEEP = 57
 _C_PG_ROW, _C_PG_N, _C_PG_DL = 58, 59, 60
-_N_C = 61
+_C_SE_VROW, _C_SE_NV = 61, 62
+_N_C = 63
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -653,6 +686,12 @@ def pack_constants(c: CupConstants):
         v[_C_SE_ROW], v[_C_SE_NA], v[_C_SE_ND] = float(td.shape[0]), float(na), float(nd)
         v[_C_SE_HMAX] = max(max(r) for r in c.se_open)
         td = np.vstack([td, np.array(rows, dtype=np.float64)])
+        if c.se_speed:
+            # rows of tab_d from _C_SE_VROW: the speeds (padded), then the opening heights per
+            # speed and angle (speed-major, over the vacuum levels, padded)
+            v[_C_SE_VROW], v[_C_SE_NV] = float(td.shape[0]), float(len(c.se_speed))
+            v[_C_SE_HMAX] = max(v[_C_SE_HMAX], max(max(r) for r in c.se_open_v))
+            td = np.vstack([td, np.array([pad(c.se_speed)] + [pad(r) for r in c.se_open_v], dtype=np.float64)])
     tp = np.array([c.tab_dp, c.tab_e], dtype=np.float64) if c.tab_dp else np.zeros((2, 1))
     if c.tab_vr:
         # rows 2.. of tab_p: the chamber volume ratio at depth_m[k] over the vacuum levels
@@ -1016,19 +1055,33 @@ def _bracket(row, n, x):
 
 
 @njit
-def _sealed_open(cst, tab_d, tab_p, beta, dp):
+def _sealed_open(cst, tab_d, tab_p, beta, dp, speed):
     """Height [m] of a sealed lip edge's rest face above the surface at which it lets go, for
     the lip angle ``beta`` [rad] to the surface and the vacuum ``dp`` [Pa] (lip table
     ``sealed_open_height_m``, bilinear, clamped in the angle and the vacuum; below the first
     vacuum level scaled with the free reach ``reach_m``, which vanishes without vacuum), and
-    the table cell ``(ia, fa, idp, fd)`` it sits in (for :func:`_sealed_shape`)."""
+    the table cell ``(ia, fa, idp, fd)`` it sits in (for :func:`_sealed_shape`). With the
+    rate table (``model.reduced_lip.sealed_edge = "ancf_pull_rate"``) the height is that of the
+    ANCF edge pulled off at the speed ``speed`` [m/s] at which the rest face rises (lip table
+    ``sealed_open_height_by_speed_m``, linear in the speed, clamped to its speeds)."""
     r0 = int(cst[_C_SE_ROW])
     na, nd = int(cst[_C_SE_NA]), int(cst[_C_SE_ND])
     ia, fa = _bracket(tab_d[r0], na, beta)
     idp, fd = _bracket(tab_d[r0 + 1], nd, dp)
-    h0 = (1.0 - fd) * tab_d[r0 + 2 + ia, idp] + fd * tab_d[r0 + 2 + ia, idp + 1]
-    h1 = (1.0 - fd) * tab_d[r0 + 3 + ia, idp] + fd * tab_d[r0 + 3 + ia, idp + 1]
-    h = (1.0 - fa) * h0 + fa * h1
+    nv = int(cst[_C_SE_NV])
+    if nv > 0:
+        rv = int(cst[_C_SE_VROW])
+        iv, fv = _bracket(tab_d[rv], nv, speed)
+        h = 0.0
+        for jv, wv in ((iv, 1.0 - fv), (iv + 1, fv)):
+            b = rv + 1 + jv * na
+            h0 = (1.0 - fd) * tab_d[b + ia, idp] + fd * tab_d[b + ia, idp + 1]
+            h1 = (1.0 - fd) * tab_d[b + ia + 1, idp] + fd * tab_d[b + ia + 1, idp + 1]
+            h += wv * ((1.0 - fa) * h0 + fa * h1)
+    else:
+        h0 = (1.0 - fd) * tab_d[r0 + 2 + ia, idp] + fd * tab_d[r0 + 2 + ia, idp + 1]
+        h1 = (1.0 - fd) * tab_d[r0 + 3 + ia, idp] + fd * tab_d[r0 + 3 + ia, idp + 1]
+        h = (1.0 - fa) * h0 + fa * h1
     d0 = tab_d[r0 + 1, 0]
     if dp < d0:
         if cst[_C_HAS_TDP] != 0.0:
@@ -1337,7 +1390,10 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             if se_on and t0y > 0.0:
                 # a sealed edge short of the surface stays on it up to its opening height; a
                 # free one touches where its steepened lip reaches, within that height
-                h_o, ia_s, fa_s, id_s, fd_s = _sealed_open(cst, tab_d, tab_p, math.asin(min(max(-ey, -1.0), 1.0)), dp)
+                # the speed at which the edge's rest face rises (the rate table's pull speed)
+                v_up = bvy + bom * (Cx + sg * R_tip * ux - bx)
+                h_o, ia_s, fa_s, id_s, fd_s = _sealed_open(cst, tab_d, tab_p, math.asin(min(max(-ey, -1.0), 1.0)), dp,
+                                                           v_up)
                 if t0y >= h_o or (not prev_on and ty_free >= 0.0):
                     s[ia + 1] = 0.0
                     s[S_RET_ON0 + k] = 0.0

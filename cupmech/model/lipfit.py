@@ -413,7 +413,34 @@ def sealed_edge_pull(beta_deg: float, dp: float, *, depth_mm: float = 1.0, speed
     return h, rows
 
 
-def sealed_edge_from_full(lip_elements: int = 4, angles_deg=SEALED_ANGLES_DEG, dps=SEALED_DP,
+#: ANCF elements of the lip in the sealed-edge tables (:func:`sealed_edge_from_full`,
+#: :func:`sealed_open_by_speed`): the full model's ``model.lip.elements``. The opening height is
+#: where the discretisation shows: at 35 deg / 80 kPa the edge lets go at 3.55 mm with 4
+#: elements, 3.725 with 8 and 3.75 with 16 (pull steps of 0.025 mm), where the static edge
+#: force the rest of the table holds agrees within 0.5 % between 4 and 8 (geometry/model.toml)
+SEALED_LIP_ELEMENTS = 8
+
+#: surface speeds [m/s] of the rate-dependent sealed-edge table (:func:`sealed_open_by_speed`);
+#: the first is the static table's (:func:`sealed_edge_pull`'s default), the last about the
+#: fastest rise of a sealed edge in the validation box's rebounds
+SEALED_SPEEDS = (0.02, 0.2, 0.4, 0.8, 1.2)
+
+
+def sealed_open_by_speed(lip_elements: int | None = None, speeds=SEALED_SPEEDS, angles_deg=SEALED_ANGLES_DEG,
+                         dps=SEALED_DP) -> dict:
+    """The sealed edge's opening height by the speed at which it is pulled off: per speed,
+    lip angle and vacuum the height [m] of :func:`sealed_edge_pull` with the surface pressing
+    and receding at that speed (``sealed_open_height_by_speed_m``, one row per speed and angle,
+    speed-major, over ``dps``). The ANCF lip lags the receding surface by its inertia and
+    damping, so a fast pull opens higher: at 35 deg and 80 kPa 3.55 mm at 0.02 m/s, 3.85 mm
+    at 0.4 m/s (model.reduced_lip.sealed_edge = "ancf_pull_rate"; 4 elements: 3.55 and 3.85 mm)."""
+    lip_elements = SEALED_LIP_ELEMENTS if lip_elements is None else lip_elements
+    rows = [[float(sealed_edge_pull(b, dp, speed=v, lip_elements=lip_elements)[0]) for dp in dps]
+            for v in speeds for b in angles_deg]
+    return {"speed_m_s": [float(v) for v in speeds], "rows": rows}
+
+
+def sealed_edge_from_full(lip_elements: int | None = None, angles_deg=SEALED_ANGLES_DEG, dps=SEALED_DP,
                           n_x: int = len(TABLE_DEPTHS_MM)) -> dict:
     """The reduced lip's sealed-edge law from :func:`sealed_edge_pull`: per lip angle and vacuum
     the height ``h_open`` [m] of the rest face above the surface at which a sealed edge lets go
@@ -422,6 +449,7 @@ def sealed_edge_from_full(lip_elements: int = 4, angles_deg=SEALED_ANGLES_DEG, d
     row per angle and vacuum, angle-major; the last point is the force just before the snap)."""
     import numpy as np
 
+    lip_elements = SEALED_LIP_ELEMENTS if lip_elements is None else lip_elements
     ho, shape = [], []
     for b in angles_deg:
         row = []
@@ -435,7 +463,8 @@ def sealed_edge_from_full(lip_elements: int = 4, angles_deg=SEALED_ANGLES_DEG, d
             shape.append([float(min(max(v, 0.0), 1.0)) for v in f])
             row.append(float(h_open))
         ho.append(row)
-    return {"sealed_edge_angle_rad": [math.radians(b) for b in angles_deg], "sealed_edge_dp_Pa": list(dps),
+    return {"lip_elements": lip_elements, "sealed_edge_angle_rad": [math.radians(b) for b in angles_deg],
+            "sealed_edge_dp_Pa": list(dps),
             "sealed_open_height_m": ho, "sealed_force_shape": shape}
 
 
@@ -599,10 +628,11 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     sw = swing_from_full(lip_elements)
     fb = [[0.0] + full_edge_response(b, d, lip_elements=lip_elements) for b in TABLE_EDGE_ANGLES_DEG]
     ret = return_branch_from_full(lip_elements, [0.0] + d, dps)
-    sealed = sealed_edge_from_full(lip_elements)
+    sealed = sealed_edge_from_full()
+    sealed_rate = sealed_open_by_speed()
     sf = seal_first_pressure_length(lip_elements, [0.0] + d, dps)
     pg_step, pg_rows = pull_growth_from_full(lip_elements, rdp)
-    return {"pull_growth": {"step_m": pg_step, "rows": pg_rows}, "seal_first_angle_rad": [math.radians(b) for b in SEAL_FIRST_ANGLES_DEG], "seal_first_pressure_length_m": sf, "sealed": sealed, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+    return {"pull_growth": {"step_m": pg_step, "rows": pg_rows}, "seal_first_angle_rad": [math.radians(b) for b in SEAL_FIRST_ANGLES_DEG], "seal_first_pressure_length_m": sf, "sealed": sealed, "sealed_rate": sealed_rate, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
             "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
@@ -1015,20 +1045,57 @@ def _pull_growth_lines(pg: dict) -> list:
             "pull_growth_m3 = [" + ", ".join(_arr(r) for r in pg["rows"]) + "]"]
 
 
-def write_pull_growth(pg: dict, path) -> None:
-    """Replace (or add) the pull-growth block of the table ``path``, leaving the rest as it is
-    (``python -m cupmech.model.lipfit --write --only pull_growth``)."""
+def _sealed_lines(se: dict) -> list:
+    """The lip table's sealed-edge block (:func:`sealed_edge_from_full`) as TOML lines."""
+    return ["# sealed lip edge pulled off (model.reduced_lip.sealed_edge = \"ancf_pull\"; sealed_edge_from_full): one lip side",
+            "# sealed as in a perch (pressed 1 mm by a surface its lip meets at sealed_edge_angle_rad, then the vacuum",
+            "# sealed_edge_dp_Pa ramped), the surface then receding at 0.02 m/s. sealed_open_height_m: per angle over the",
+            "# vacuum levels, the height of the edge's rest face above the surface at which it lets go; sealed_force_shape:",
+            "# per angle and vacuum (angle-major), its force at x = 0 .. 1 of that height (len(depth_m) points) over the force",
+            f"# at x = 0. ANCF lip of sealed_lip_elements elements (the full model's; SEALED_LIP_ELEMENTS)",
+            f"sealed_lip_elements = {int(se.get('lip_elements', SEALED_LIP_ELEMENTS))}",
+            "sealed_edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in se["sealed_edge_angle_rad"]) + "]",
+            f"sealed_edge_dp_Pa = {_arr(se['sealed_edge_dp_Pa'])}",
+            "sealed_open_height_m = [" + ", ".join(_arr(r) for r in se["sealed_open_height_m"]) + "]",
+            "sealed_force_shape = [" + ", ".join(_arr(r) for r in se["sealed_force_shape"]) + "]"]
+
+
+def _sealed_rate_lines(sr: dict) -> list:
+    """The lip table's rate-dependent sealed-edge block (:func:`sealed_open_by_speed`) as TOML lines."""
+    return ["# sealed lip edge pulled off at speed (model.reduced_lip.sealed_edge = \"ancf_pull_rate\"; sealed_open_by_speed):",
+            "# as sealed_open_height_m, with the surface pressing and receding at sealed_open_speed_m_s; one row per speed",
+            "# and sealed_edge_angle_rad (speed-major) over sealed_edge_dp_Pa",
+            f"sealed_open_speed_m_s = {_arr(sr['speed_m_s'])}",
+            "sealed_open_height_by_speed_m = [" + ", ".join(_arr(r) for r in sr["rows"]) + "]"]
+
+
+def _replace_block(path, block: list, last_key: str, before: str) -> None:
+    """Replace (or add) the block of TOML lines ``block`` (its first line identifies it, the
+    line starting ``last_key = `` ends it) in the table ``path``, leaving the rest as it is; a
+    new block goes before the line starting with ``before`` (the order write_table uses), else
+    at the end."""
     from pathlib import Path
 
-    block = _pull_growth_lines(pg)
     lines = Path(path).read_text().splitlines()
     if block[0] in lines:
         i = lines.index(block[0])
-        j = next(k for k in range(i, len(lines)) if lines[k].startswith("pull_growth_m3 = ")) + 1
+        j = next(k for k in range(i, len(lines)) if lines[k].startswith(f"{last_key} = ")) + 1
         lines = lines[:i] + lines[j:]
-    # before the swing block (the order write_table uses), else at the end
-    at = next((k for k, ln in enumerate(lines) if ln.startswith("# inertial swing of a free lip edge")), len(lines))
+    at = next((k for k, ln in enumerate(lines) if ln.startswith(before)), len(lines))
     Path(path).write_text("\n".join(lines[:at] + block + lines[at:]) + "\n")
+
+
+def write_pull_growth(pg: dict, path) -> None:
+    """Replace (or add) the pull-growth block of the table ``path``, leaving the rest as it is
+    (``python -m cupmech.model.lipfit --write --only pull_growth``)."""
+    _replace_block(path, _pull_growth_lines(pg), "pull_growth_m3", "# inertial swing of a free lip edge")
+
+
+def write_sealed(se: dict, sr: dict, path) -> None:
+    """Replace (or add) the two sealed-edge blocks of the table ``path`` (static and by speed),
+    leaving the rest as it is (``python -m cupmech.model.lipfit --write --only sealed``)."""
+    _replace_block(path, _sealed_lines(se), "sealed_force_shape", "# chamber of a sealed cup pulled off")
+    _replace_block(path, _sealed_rate_lines(sr), "sealed_open_height_by_speed_m", "# chamber of a sealed cup pulled off")
 
 
 def write_table(tab: dict, path) -> None:
@@ -1084,16 +1151,9 @@ def write_table(tab: dict, path) -> None:
                   "seal_first_pressure_length_m = [" + ", ".join(_arr(r) for r in tab["seal_first_pressure_length_m"]) + "]"]
     se = tab.get("sealed")
     if se:
-        lines += ["# sealed lip edge pulled off (model.reduced_lip.sealed_edge = \"ancf_pull\"; sealed_edge_from_full): one lip side",
-                  "# sealed as in a perch (pressed 1 mm by a surface its lip meets at sealed_edge_angle_rad, then the vacuum",
-                  "# sealed_edge_dp_Pa ramped), the surface then receding at 0.02 m/s. sealed_open_height_m: per angle over the",
-                  "# vacuum levels, the height of the edge's rest face above the surface at which it lets go; sealed_force_shape:",
-                  "# per angle and vacuum (angle-major), its force at x = 0 .. 1 of that height (len(depth_m) points) over the force",
-                  "# at x = 0",
-                  "sealed_edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in se["sealed_edge_angle_rad"]) + "]",
-                  f"sealed_edge_dp_Pa = {_arr(se['sealed_edge_dp_Pa'])}",
-                  "sealed_open_height_m = [" + ", ".join(_arr(r) for r in se["sealed_open_height_m"]) + "]",
-                  "sealed_force_shape = [" + ", ".join(_arr(r) for r in se["sealed_force_shape"]) + "]"]
+        lines += _sealed_lines(se)
+    if tab.get("sealed_rate"):
+        lines += _sealed_rate_lines(tab["sealed_rate"])
     if tab.get("pull_growth"):
         lines += _pull_growth_lines(tab["pull_growth"])
     sw = tab.get("swing")
@@ -1128,7 +1188,7 @@ def main(argv=None):
     ap.add_argument("--table", default="reduced_lip_table.toml",
                     help="file name in data/ that --write writes (model.reduced_lip.table selects it)")
     ap.add_argument("--out", default=None, help="write the comparison (JSON) here")
-    ap.add_argument("--only", choices=("pull_growth",), default=None,
+    ap.add_argument("--only", choices=("pull_growth", "sealed"), default=None,
                     help="with --write: recompute only this block of the existing table (the rest is kept)")
     a = ap.parse_args(argv)
     if a.only:
@@ -1137,6 +1197,12 @@ def main(argv=None):
 
             print("--only: needs --write", file=sys.stderr)
             return 2
+        if a.only == "sealed":
+            se, sr = sealed_edge_from_full(), sealed_open_by_speed()
+            write_sealed(se, sr, data_dir() / a.table)
+            print(f"wrote the sealed-edge law ({SEALED_LIP_ELEMENTS} elements, {len(sr['speed_m_s'])} speeds) into "
+                  f"{data_dir() / a.table}")
+            return 0
         from cupmech.model.cup import _lip_table_file
 
         # the table's own vacuum levels (reach_dp_Pa), the columns the kernel interpolates over

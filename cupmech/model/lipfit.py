@@ -1052,7 +1052,7 @@ def _sealed_lines(se: dict) -> list:
             "# sealed_edge_dp_Pa ramped), the surface then receding at 0.02 m/s. sealed_open_height_m: per angle over the",
             "# vacuum levels, the height of the edge's rest face above the surface at which it lets go; sealed_force_shape:",
             "# per angle and vacuum (angle-major), its force at x = 0 .. 1 of that height (len(depth_m) points) over the force",
-            f"# at x = 0. ANCF lip of sealed_lip_elements elements (the full model's; SEALED_LIP_ELEMENTS)",
+            "# at x = 0. ANCF lip of sealed_lip_elements elements (the full model's; SEALED_LIP_ELEMENTS)",
             f"sealed_lip_elements = {int(se.get('lip_elements', SEALED_LIP_ELEMENTS))}",
             "sealed_edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in se["sealed_edge_angle_rad"]) + "]",
             f"sealed_edge_dp_Pa = {_arr(se['sealed_edge_dp_Pa'])}",

@@ -19,16 +19,18 @@ from cupmech.model.cup import CupState, cup_constants, evaluate_cup, lip_table
 from cupmech.model.lipfit import sealed_rock_moments
 
 
-def _model(pressure_centre):
+def _model(pressure_centre, **kw):
     m = cupmech.load_model_params()
-    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"pressure_centre": pressure_centre})})
+    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"pressure_centre": pressure_centre,
+                                                                                **kw})})
 
 
 def _tilted_cup(pressure_centre, dp, tilt_deg=12.0, depth=1.2e-3):
     """One static evaluation of a reduced cup tilted by ``tilt_deg``, its mouth centre ``depth``
     below the first touch of an aligned cup, under the vacuum ``dp`` [Pa], at rest."""
     cup, surface = cupmech.load_cup(), cupmech.load_surface()
-    model = _model(pressure_centre)
+    # the aligned cup's vacuum share (the closed form below reads its pressure length)
+    model = _model(pressure_centre, pressure_share="aligned")
     c = cup_constants(cup, model)
     st = CupState(c.rest_volume())
     st.dp = dp
@@ -74,25 +76,33 @@ def rocked():
     dp = 60e3
     return {"full": sealed_rock_moments(dp, fidelity="full"),
             "reduced": sealed_rock_moments(dp, fidelity="reduced"),
-            "reduced_at_edge": sealed_rock_moments(dp, fidelity="reduced", model=_model(0.0))}
+            "reduced_at_edge": sealed_rock_moments(dp, fidelity="reduced", model=_model(0.0)),
+            "reduced_aligned": sealed_rock_moments(dp, fidelity="reduced", model=_model(0.5, pressure_share="aligned"))}
 
 
 def test_validation_rocking_moment_of_a_sealed_cup_near_the_ancf_lips(rocked):
     """A cup sealed at 1 mm compression and held at 60 kPa, rocked about the surface point on
     its axis. The ANCF lips carry the vacuum share spread along the lip from the edge inwards
-    (its force centroid 12.1-12.9 mm from the axis at 40 kPa, the reduced tip 15.2-16.5 mm);
-    with the share at the middle of its strip the reduced moment comes within 35 % of the ANCF's
-    at 10-25 deg (the remaining excess: the reduced low edge's force rises faster with the tilt,
-    its table holds the aligned cup's law), against 28-63 % too stiff with the whole force at the
-    edge; the tilt at which the high edge opens stays within 5 deg (ANCF 30-35 deg)."""
+    (its force centroid 12.1-12.9 mm from the axis at 40 kPa, the reduced tip 15.2-16.5 mm).
+    With the share at the middle of its strip and the low edge's share by the seal-first table
+    (``pressure_share = "seal_first_steep"``, the default since impact-0.18.0) the reduced moment
+    is within 15 % of the ANCF's at 10-25 deg (ratios 1.03, 1.01, 0.92, 0.86), against up to
+    31 % too stiff with the aligned cup's share for the low edge too (1.22, 1.31, 1.17, 1.04: its
+    force rose faster with the tilt) and more with the whole force at the edge; the tilt at which
+    the high edge opens stays within 5 deg (ANCF 30-35 deg)."""
     full, red, edge = rocked["full"], rocked["reduced"], rocked["reduced_at_edge"]
+    al = rocked["reduced_aligned"]
     fm = dict(zip(full["tilt_deg"], full["moment_Nm"]))
+    dev, dev_aligned = [], []
     for tilt in (10.0, 15.0, 20.0, 25.0):
         i = red["tilt_deg"].index(tilt)
         ratio = red["moment_Nm"][i] / fm[tilt]
         ratio_edge = edge["moment_Nm"][edge["tilt_deg"].index(tilt)] / fm[tilt]
-        assert 0.9 <= ratio <= 1.35, (tilt, ratio)
+        dev.append(abs(ratio - 1.0))
+        dev_aligned.append(abs(al["moment_Nm"][al["tilt_deg"].index(tilt)] / fm[tilt] - 1.0))
+        assert dev[-1] <= 0.15, (tilt, ratio)
         assert ratio < ratio_edge, (tilt, ratio, ratio_edge)
+    assert max(dev) < max(dev_aligned), (dev, dev_aligned)
 
     def opening(r):
         return next(t for t, s in zip(r["tilt_deg"], r["sealed"]) if not s)

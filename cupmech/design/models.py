@@ -355,8 +355,8 @@ class ModelReducedLip(_Section):
     #: on while pressed), "seal_first" = sealed first, then the vacuum, by the lip's angle to the
     #: surface (lip table seal_first_*; geometry/model.toml), "seal_first_steep" = aligned for lips
     #: at or flatter than the aligned cup's angle, scaled by the seal-first table's angle ratio
-    #: for steeper ones
-    pressure_share: Literal["aligned", "seal_first", "seal_first_steep"] = "aligned"
+    #: for steeper ones (the default since impact-0.18.0)
+    pressure_share: Literal["aligned", "seal_first", "seal_first_steep"] = "seal_first_steep"
     #: with chamber_volume = "lip_section": the share of the ANCF lips' static collapse under the
     #: vacuum (lip table volume_ratio) that the chamber follows (0: none; geometry/model.toml)
     chamber_collapse: Q("1", ge=0, le=1) = 0.0

@@ -414,7 +414,8 @@ def sealed_edge_pull(beta_deg: float, dp: float, *, depth_mm: float = 1.0, speed
 
 
 #: ANCF elements of the lip in the sealed-edge tables (:func:`sealed_edge_from_full`,
-#: :func:`sealed_open_by_speed`): the full model's ``model.lip.elements``. The opening height is
+#: :func:`sealed_open_by_speed`): the design file's ``model.lip.elements`` (the fidelity sets'
+#: full references run at 4, ``benchmarks/fidelity_agreement.py --lip-elements``). The opening height is
 #: where the discretisation shows: at 35 deg / 80 kPa the edge lets go at 3.55 mm with 4
 #: elements, 3.725 with 8 and 3.75 with 16 (pull steps of 0.025 mm), where the static edge
 #: force the rest of the table holds agrees within 0.5 % between 4 and 8 (geometry/model.toml)
@@ -1052,7 +1053,7 @@ def _sealed_lines(se: dict) -> list:
             "# sealed_edge_dp_Pa ramped), the surface then receding at 0.02 m/s. sealed_open_height_m: per angle over the",
             "# vacuum levels, the height of the edge's rest face above the surface at which it lets go; sealed_force_shape:",
             "# per angle and vacuum (angle-major), its force at x = 0 .. 1 of that height (len(depth_m) points) over the force",
-            "# at x = 0. ANCF lip of sealed_lip_elements elements (the full model's; SEALED_LIP_ELEMENTS)",
+            "# at x = 0. ANCF lip of sealed_lip_elements elements (the design file's model.lip.elements; SEALED_LIP_ELEMENTS)",
             f"sealed_lip_elements = {int(se.get('lip_elements', SEALED_LIP_ELEMENTS))}",
             "sealed_edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in se["sealed_edge_angle_rad"]) + "]",
             f"sealed_edge_dp_Pa = {_arr(se['sealed_edge_dp_Pa'])}",

@@ -29,7 +29,11 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
     ``beta`` at which the edge's lip meets the surface, 35 deg for an aligned cup,
     :func:`_edge_force`), and the share
     ``dp w l(d)`` of the chamber vacuum ``dp`` that the edge carries to the surface
-    (``data/reduced_lip_table.toml``, written by :mod:`cupmech.model.lipfit`). The table holds
+    (``data/reduced_lip_table.toml``, written by :mod:`cupmech.model.lipfit`); with
+    ``model.reduced_lip.pressure_share = "seal_first_steep"`` (the default since impact-0.18.0) a
+    lip steeper than the aligned cup's (the low edge of a tilted cup) carries ``l(d)`` times the
+    ratio ``l_sf(beta, d) / l_sf(beta_aligned, d)`` of the lip sealed first, then evacuated
+    (:func:`_pressure_length`). The table holds
     the friction of the spreading lip, so no friction coupling is added; the lip bends past the
     holder face with the table's force until the holder rim meets it. ``N0`` acts at the tip;
     the vacuum share is the atmosphere pressing the lip's outer face onto the surface along

@@ -308,7 +308,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
 
                 raise CupmechInputError(f"model.reduced_lip.sealed_edge = 'ancf_pull_rate' needs the lip table's "
                                         f"sealed_open_speed_m_s block, which {rl.table} lacks (python -m "
-                                        "cupmech.model.lipfit --write --only sealed_rate)")
+                                        "cupmech.model.lipfit --write --only sealed)")
             consts = replace(consts, se_speed=vs, se_open_v=vo)
     if rl.law == "ancf_table" and rl.pressure_share in ("seal_first", "seal_first_steep"):
         la, lr = lip_seal_first_share(rl.table)
@@ -1059,6 +1059,15 @@ def _bracket(row, n, x):
 
 
 @njit
+def _angle_dp_cell(tab_d, r, ia, fa, idp, fd):
+    """Bilinear value of the rows ``r + ia``, ``r + ia + 1`` (one per angle, over the vacuum
+    levels) of ``tab_d`` at the angle fraction ``fa`` and the vacuum cell ``(idp, fd)``."""
+    h0 = (1.0 - fd) * tab_d[r + ia, idp] + fd * tab_d[r + ia, idp + 1]
+    h1 = (1.0 - fd) * tab_d[r + ia + 1, idp] + fd * tab_d[r + ia + 1, idp + 1]
+    return (1.0 - fa) * h0 + fa * h1
+
+
+@njit
 def _sealed_open(cst, tab_d, tab_p, beta, dp, speed):
     """Height [m] of a sealed lip edge's rest face above the surface at which it lets go, for
     the lip angle ``beta`` [rad] to the surface and the vacuum ``dp`` [Pa] (lip table
@@ -1076,16 +1085,10 @@ def _sealed_open(cst, tab_d, tab_p, beta, dp, speed):
     if nv > 0:
         rv = int(cst[_C_SE_VROW])
         iv, fv = _bracket(tab_d[rv], nv, speed)
-        h = 0.0
-        for jv, wv in ((iv, 1.0 - fv), (iv + 1, fv)):
-            b = rv + 1 + jv * na
-            h0 = (1.0 - fd) * tab_d[b + ia, idp] + fd * tab_d[b + ia, idp + 1]
-            h1 = (1.0 - fd) * tab_d[b + ia + 1, idp] + fd * tab_d[b + ia + 1, idp + 1]
-            h += wv * ((1.0 - fa) * h0 + fa * h1)
+        h = ((1.0 - fv) * _angle_dp_cell(tab_d, rv + 1 + iv * na, ia, fa, idp, fd)
+             + fv * _angle_dp_cell(tab_d, rv + 1 + (iv + 1) * na, ia, fa, idp, fd))
     else:
-        h0 = (1.0 - fd) * tab_d[r0 + 2 + ia, idp] + fd * tab_d[r0 + 2 + ia, idp + 1]
-        h1 = (1.0 - fd) * tab_d[r0 + 3 + ia, idp] + fd * tab_d[r0 + 3 + ia, idp + 1]
-        h = (1.0 - fa) * h0 + fa * h1
+        h = _angle_dp_cell(tab_d, r0 + 2, ia, fa, idp, fd)
     d0 = tab_d[r0 + 1, 0]
     if dp < d0:
         if cst[_C_HAS_TDP] != 0.0:

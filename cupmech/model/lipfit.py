@@ -428,16 +428,21 @@ SEALED_SPEEDS = (0.02, 0.2, 0.4, 0.8, 1.2)
 
 
 def sealed_open_by_speed(lip_elements: int | None = None, speeds=SEALED_SPEEDS, angles_deg=SEALED_ANGLES_DEG,
-                         dps=SEALED_DP) -> dict:
+                         dps=SEALED_DP, static=None) -> dict:
     """The sealed edge's opening height by the speed at which it is pulled off: per speed,
     lip angle and vacuum the height [m] of :func:`sealed_edge_pull` with the surface pressing
     and receding at that speed (``sealed_open_height_by_speed_m``, one row per speed and angle,
     speed-major, over ``dps``). The ANCF lip lags the receding surface by its inertia and
     damping, so a fast pull opens higher: at 35 deg and 80 kPa 3.55 mm at 0.02 m/s, 3.85 mm
-    at 0.4 m/s (model.reduced_lip.sealed_edge = "ancf_pull_rate"; 4 elements: 3.55 and 3.85 mm)."""
+    at 0.4 m/s (model.reduced_lip.sealed_edge = "ancf_pull_rate"; 4 elements: 3.55 and 3.85 mm).
+    ``static``: the result of :func:`sealed_edge_from_full` on the same lip, angles and vacuum
+    levels; its opening heights are the rows of the first speed (its pull speed, 0.02 m/s),
+    which are then not pulled again."""
     lip_elements = SEALED_LIP_ELEMENTS if lip_elements is None else lip_elements
-    rows = [[float(sealed_edge_pull(b, dp, speed=v, lip_elements=lip_elements)[0]) for dp in dps]
-            for v in speeds for b in angles_deg]
+    reuse = static is not None and speeds[0] == 0.02
+    rows = [list(r) for r in static["sealed_open_height_m"]] if reuse else []
+    rows += [[float(sealed_edge_pull(b, dp, speed=v, lip_elements=lip_elements)[0]) for dp in dps]
+             for v in speeds[1 if reuse else 0:] for b in angles_deg]
     return {"speed_m_s": [float(v) for v in speeds], "rows": rows}
 
 
@@ -630,7 +635,7 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     fb = [[0.0] + full_edge_response(b, d, lip_elements=lip_elements) for b in TABLE_EDGE_ANGLES_DEG]
     ret = return_branch_from_full(lip_elements, [0.0] + d, dps)
     sealed = sealed_edge_from_full()
-    sealed_rate = sealed_open_by_speed()
+    sealed_rate = sealed_open_by_speed(static=sealed)
     sf = seal_first_pressure_length(lip_elements, [0.0] + d, dps)
     pg_step, pg_rows = pull_growth_from_full(lip_elements, rdp)
     return {"pull_growth": {"step_m": pg_step, "rows": pg_rows}, "seal_first_angle_rad": [math.radians(b) for b in SEAL_FIRST_ANGLES_DEG], "seal_first_pressure_length_m": sf, "sealed": sealed, "sealed_rate": sealed_rate, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
@@ -1199,7 +1204,8 @@ def main(argv=None):
             print("--only: needs --write", file=sys.stderr)
             return 2
         if a.only == "sealed":
-            se, sr = sealed_edge_from_full(), sealed_open_by_speed()
+            se = sealed_edge_from_full()
+            sr = sealed_open_by_speed(static=se)
             write_sealed(se, sr, data_dir() / a.table)
             print(f"wrote the sealed-edge law ({SEALED_LIP_ELEMENTS} elements, {len(sr['speed_m_s'])} speeds) into "
                   f"{data_dir() / a.table}")

@@ -550,7 +550,7 @@ SEAL_FIRST_ANGLES_DEG = (5.0, 15.0, 25.0, 35.0, 45.0, 55.0, 65.0)
 
 
 def _seal_first_share(beta_deg: float, depth_mm: float, dps=TABLE_DP, *, lip_elements: int = 4, speed: float = 0.02,
-                      ramp: float = 0.02):
+                      ramp: float = 0.02, model=None, cup=None, surface=None):
     """One ANCF lip side pressed without vacuum by a surface its lip meets at ``beta_deg`` to
     ``depth_mm``, then the vacuum ramped through ``dps`` (``ramp`` s per 60 kPa): the edge's
     normal force [N] before the vacuum and at each level (``nan`` from a level the solver did
@@ -566,7 +566,7 @@ def _seal_first_share(beta_deg: float, depth_mm: float, dps=TABLE_DP, *, lip_ele
         return speed * t_press - 1e-4, 0.0
 
     mbs, hs, ss, model = _edge_lip(beta_deg, travel, lambda t: dp_max * min(max(t - t_vac, 0.0) / t_ramp, 1.0),
-                                   lip_elements)
+                                   lip_elements, model, cup, surface)
     t = _solve_span(mbs, ss, model, 0.0, t_vac)
     f0, out = float(hs[0].normal_force(mbs)), []
     for dp in dps:
@@ -580,7 +580,7 @@ def _seal_first_share(beta_deg: float, depth_mm: float, dps=TABLE_DP, *, lip_ele
 
 
 def seal_first_pressure_length(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TABLE_DP,
-                               angles_deg=SEAL_FIRST_ANGLES_DEG) -> list:
+                               angles_deg=SEAL_FIRST_ANGLES_DEG, *, model=None, cup=None, surface=None) -> list:
     """Pressure length [m] of a lip edge sealed first and then put under the vacuum -- the order
     of a perch -- by the angle at which its lip meets the surface: per angle (rows) and depth
     (columns) the least-squares ``l`` with which the edge carries ``dp w l`` more than before the
@@ -589,14 +589,14 @@ def seal_first_pressure_length(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM,
     (the vacuum on while the surface presses) and is 20-25 % longer at 1-3 mm."""
     from cupmech.model.lip import lip_section
 
-    cup, _, _ = _designs()
+    cup, model, surface = _designs(model, cup, surface)
     w = lip_section(cup).width
     d = [float(x) for x in depths_mm if x > 0.0]
     rows = []
     for b in angles_deg:
         ell = []
         for dd in d:
-            f0, fs = _seal_first_share(b, dd, dps, lip_elements=lip_elements)
+            f0, fs = _seal_first_share(b, dd, dps, lip_elements=lip_elements, model=model, cup=cup, surface=surface)
             num = sum(dp * w * (f - f0) for dp, f in zip(dps, fs) if f == f)
             den = sum((dp * w) ** 2 for dp, f in zip(dps, fs) if f == f)
             ell.append(max(num / den, 0.0) if den > 0.0 else (ell[-1] if ell else 0.0))
@@ -647,14 +647,14 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
 REACH_DP = (0.0, 5e3, 10e3, 20e3, 30e3, 40e3, 50e3, 60e3)
 
 
-def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03):
+def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03, *, model=None, cup=None, surface=None):
     """Axial reach [m] of a free (unsupported) ANCF lip edge under the vacuum ``dp``: the
     pressure ramps up quasi-statically (over ``ramp`` s per 60 kPa) on a fixed cup with no
     surface in reach; the edge's displacement along the cup axis at each level."""
     from cupmech.model import _exu
     from cupmech.model.lip import Plane
 
-    cup, model, surface = _designs()
+    cup, model, surface = _designs(model, cup, surface)
     sc, mbs = _exu.new_system()
     hs = _ground_lips(mbs, cup, model, surface, Plane(point=(0.0, -0.05), normal=(0.0, 1.0)), lip_elements)
     dp_max = max(dps)
@@ -970,7 +970,7 @@ def _damped_fit(t, x):
 
 
 def swing_from_full(lip_elements: int = 4, accel: float = SWING_ACCEL, duration: float = 0.04, step: float = 1e-5,
-                    foundation: bool = True):
+                    foundation: bool = True, *, model=None, cup=None, surface=None):
     """The free ANCF lip's inertial swing, for the reduced lip's swing mode (``model.reduced_lip
     .swing``): one lip side clamped to a fixed holder (no surface in reach) under a uniform
     acceleration load ``accel`` [m/s^2] applied as a step at t = 0, once along the cup axis ``n``
@@ -988,7 +988,7 @@ def swing_from_full(lip_elements: int = 4, accel: float = SWING_ACCEL, duration:
     from cupmech.model import _exu
     from cupmech.model.lip import Plane
 
-    cup, model, surface = _designs()
+    cup, model, surface = _designs(model, cup, surface)
     # lipfit's frame: cup axis along -y, side +1 radial along +x
     frames = {"u": (1.0, 0.0), "n": (0.0, -1.0)}
     cols, fits = {}, {}

@@ -160,10 +160,14 @@ class Runner:
     def close(self) -> None:
         pass
 
-    def run(self, tasks: Iterable[dict], on_result: Callable[[dict], None]) -> None:
-        """Run ``tasks``; call ``on_result(record)`` in this process for every finished point."""
+    def run(self, tasks: Iterable[dict], on_result: Callable[[dict], None], fn: Callable = run_point) -> None:
+        """Run ``tasks``; call ``on_result(record)`` in this process for every finished task.
+
+        ``fn`` is the picklable module-level function run on each task (default
+        :func:`run_point`: one impact); each task is a dict with a ``point_id``.
+        """
         for t in tasks:
-            on_result(_wrap(run_point, t))
+            on_result(_wrap(fn, t))
 
     def describe(self) -> str:
         return f"{self.kind} ({self.workers} worker{'s' if self.workers != 1 else ''})"
@@ -181,6 +185,8 @@ def _wrap(fn, task):
 def _describe_task(task: dict) -> str:
     import math
 
+    if not all(isinstance(task.get(k), (int, float)) for k in ("phi_s", "dv_zs", "dv_ys")):
+        return str(task.get("kind", "task"))
     return (f"{os.path.basename(str(task.get('gripper')))}, phi_s={math.degrees(task.get('phi_s', 0)):.4g} deg, "
             f"dv_zs={task.get('dv_zs'):.4g}, dv_ys={task.get('dv_ys'):.4g} m/s, "
             f"phi_e={math.degrees(task.get('phi_e', 0)):.4g} deg")
@@ -220,17 +226,17 @@ class PoolRunner(Runner):
             self._ex.shutdown(wait=True, cancel_futures=True)
             self._ex = None
 
-    def run(self, tasks, on_result) -> None:
+    def run(self, tasks, on_result, fn: Callable = run_point) -> None:
         tasks = list(tasks)
         batch = max(1, self.recycle_after * self.workers)
         for i in range(0, len(tasks), batch):
-            self._run_batch(tasks[i:i + batch], on_result)
+            self._run_batch(tasks[i:i + batch], on_result, fn)
 
-    def _run_batch(self, tasks, on_result) -> None:
+    def _run_batch(self, tasks, on_result, fn) -> None:
         from concurrent.futures import FIRST_COMPLETED, wait
 
         ex = self._executor()
-        futs = {ex.submit(run_point, t): t for t in tasks}
+        futs = {ex.submit(fn, t): t for t in tasks}
         self._done_in_pool += len(tasks)
         pending = set(futs)
         try:
@@ -284,13 +290,13 @@ class DaskRunner(Runner):
             if self._cluster is not None:
                 self._cluster.close()
 
-    def run(self, tasks, on_result) -> None:
+    def run(self, tasks, on_result, fn: Callable = run_point) -> None:
         from distributed import as_completed
 
         tasks = list(tasks)
         if not tasks:
             return
-        futs = self.client.map(run_point, tasks, key=[f"cupmech-point-{t['point_id']}" for t in tasks], pure=False)
+        futs = self.client.map(fn, tasks, key=[f"cupmech-point-{t['point_id']}" for t in tasks], pure=False)
         by_key = {f.key: t for f, t in zip(futs, tasks)}
         try:
             for f in as_completed(futs):

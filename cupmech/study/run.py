@@ -205,7 +205,7 @@ def _progress_bar(progress, total: int, initial: int, desc: str):
 
 
 def run_study(path, out, scheduler: str | None = None, workers: int | None = None, fresh: bool = False,
-              progress: bool | None = None, plots: bool | None = None) -> StudyRun:
+              progress: bool | None = None, plots: bool | None = None, runner=None) -> StudyRun:
     """Run (or resume) a study and write its results into ``out``.
 
     Parameters
@@ -224,6 +224,9 @@ def run_study(path, out, scheduler: str | None = None, workers: int | None = Non
         Progress bar with ETA on stderr (default: when stderr is a terminal).
     plots : bool, optional
         Write plots (default: the study's ``outputs.plots``).
+    runner : cupmech.study.execute.Runner, optional
+        An open runner to use instead of making one from ``scheduler`` / ``workers`` (it is
+        left open, so several studies can share one pool or cluster).
 
     Returns
     -------
@@ -246,10 +249,10 @@ def run_study(path, out, scheduler: str | None = None, workers: int | None = Non
         raise CupmechInputError(f"--workers: must be an integer >= 1, got {workers!r}")
     model_version = simulator_model_version(study.simulator)
     with PointStore(out, study.name, study.fingerprint(), model_version, fresh=fresh) as store:
-        return _run(study, store, model_version, scheduler, workers, progress, plots, t0)
+        return _run(study, store, model_version, scheduler, workers, progress, plots, t0, runner)
 
 
-def _run(study, store, model_version, scheduler, workers, progress, plots, t0) -> StudyRun:
+def _run(study, store, model_version, scheduler, workers, progress, plots, t0, shared=None) -> StudyRun:
     from cupmech.study.execute import make_runner
 
     known = store.load()
@@ -270,7 +273,7 @@ def _run(study, store, model_version, scheduler, workers, progress, plots, t0) -
             if not round_tasks:
                 break
             if runner is None:
-                runner = make_runner(scheduler, workers)
+                runner = shared if shared is not None else make_runner(scheduler, workers)
                 runner.__enter__()
                 bar = _progress_bar(progress, n_reused, n_reused, study.name)
             bar.total += len(round_tasks)
@@ -292,7 +295,7 @@ def _run(study, store, model_version, scheduler, workers, progress, plots, t0) -
     finally:
         if bar is not None:
             bar.close()
-        if runner is not None:
+        if runner is not None and shared is None:
             runner.close()
     runner_desc = runner.describe() if runner is not None else "none"
 

@@ -1113,10 +1113,11 @@ def write_table(tab: dict, path) -> None:
              "# aligned SS-Cup pressed by a flat surface at 0.02 m/s (active-set contact, friction from surface_glass.toml);",
              "# pressure_length_m = l(depth): the edge carries dp * w * l of the chamber vacuum dp (w = section width), least",
              f"# squares over dp = {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa.",
-             "# Written by `python -m cupmech.model.lipfit --write`; rerun it when the lip design or the ANCF lip changes.",
+             (f"# Written by {tab['script']}." if tab.get("script") else
+              "# Written by `python -m cupmech.model.lipfit --write`; rerun it when the lip design or the ANCF lip changes."),
              'name = "reduced lip edge table"',
              'source = "fitted"',
-             f'script = "{_write_command(tab, path)}"',
+             f'script = "{tab.get("script") or _write_command(tab, path)}"',
              f"lip_elements = {tab['lip_elements']}",
              f"width_m = {tab['width_m']:.6g}",
              f"depth_m = {_arr(tab['depth_m'])}",
@@ -1174,8 +1175,35 @@ def write_table(tab: dict, path) -> None:
                   f"swing_omega_rad_s = {sw['omega_rad_s']:.6g}",
                   f"swing_zeta = {sw['zeta']:.6g}",
                   "swing_compliance_s2 = [" + ", ".join(_arr(r) for r in sw["compliance_s2"]) + "]"]
+    if tab.get("fitted_lip"):
+        lines += _fitted_lip_lines(tab["fitted_lip"])
     lines.append("")
     Path(path).write_text("\n".join(lines))
+
+
+def _toml_value(v) -> str:
+    """A TOML value of a record entry (numbers, strings, booleans and flat lists of them)."""
+    import json
+
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, (int, float)):
+        return repr(v) if isinstance(v, int) else f"{float(v):.15g}"
+    return json.dumps(str(v))
+
+
+def _fitted_lip_lines(rec: dict) -> list:
+    """The ``[fitted_lip]`` record (cupmech.model.liplaw): the lip the table was fitted to, its
+    fingerprint, the fit's residuals and check, as TOML lines at the end of the table."""
+    lines = ["# the lip this table was fitted to (cupmech.model.liplaw: a design with another lip gets its own fit)",
+             "[fitted_lip]"]
+    lines += [f"{k} = {_toml_value(v)}" for k, v in rec.items() if not isinstance(v, dict)]
+    for k, v in rec.items():
+        if isinstance(v, dict):
+            lines += [f"[fitted_lip.{k}]"] + [f"{_toml_value(kk)} = {_toml_value(vv)}" for kk, vv in v.items()]
+    return lines
 
 
 

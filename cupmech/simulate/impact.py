@@ -196,6 +196,10 @@ def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_y
     if isinstance(record_every, bool) or not isinstance(record_every, int) or not 1 <= record_every <= 1000:
         raise CupmechInputError(f"simulate_impact: record_every must be an integer in 1 .. 1000, got {record_every!r}")
     designs = load_impact_designs(gripper, quadrotor, pneumatics, surface, model, overrides)
+    if fidelity == "reduced":  # the reduced lip's table must be fitted to this lip (cupmech.model.liplaw)
+        from cupmech.model.liplaw import resolve_model
+
+        designs["model"] = resolve_model(designs["gripper"].cup, designs["model"], designs["surface"])
     from cupmech.model.impact import ImpactModel, ImpactSetup
     from cupmech.simulate.outcome import classify
 

@@ -256,6 +256,7 @@ def _run(study, store, model_version, scheduler, workers, progress, plots, t0, s
     from cupmech.study.execute import make_runner
 
     known = store.load()
+    lip_laws = _lip_laws(study, shared, progress, scheduler, workers)
     maps = _maps(study, known)
     all_ids = {p for m in maps for p in m.ids.values()}
     n_reused = sum(1 for p in known if p in all_ids)
@@ -302,6 +303,8 @@ def _run(study, store, model_version, scheduler, workers, progress, plots, t0, s
     df = points_frame(study, maps, known)
     points_path = store.write_table(df)
     summary = summarize(study, df, model_version)
+    if lip_laws:
+        summary["lip_laws"] = lip_laws
     summary["run"] = {"n_points": int(len(df)), "n_simulated": n_new, "n_reused": n_reused, "runner": runner_desc,
                       "wall_time_s": time.perf_counter() - t0}
     summary_path = store.out / "summary.json"
@@ -319,6 +322,22 @@ def _run(study, store, model_version, scheduler, workers, progress, plots, t0, s
         maps_written = write_study_maps(study, df, store.out / "maps")
     return StudyRun(store.out, points_path, summary_path, int(len(df)), n_new, n_reused,
                     time.perf_counter() - t0, runner_desc, summary, written, maps_written)
+
+
+def _lip_laws(study, shared, progress, scheduler=None, workers=None) -> dict:
+    """Fit the lip laws the study's reduced designs need and lack (:mod:`cupmech.model.liplaw`)
+    before their points run (on ``shared``, else a runner of their own from ``scheduler`` / ``workers``); returns ``{design key:
+    law record}`` of the designs whose lip is not the default table's."""
+    from cupmech.study.schema import DEFAULT_SIMULATOR
+
+    if study.fidelity != "reduced" or study.simulator != DEFAULT_SIMULATOR:
+        return {}
+    from cupmech.model import liplaw
+
+    aux = {k: study.aux_files.get(k) for k in ("quadrotor", "pneumatics", "surface", "model")}
+    designs = [liplaw.designs_of(d.path, overrides=d.overrides, **aux) for d in study.designs]
+    laws = liplaw.ensure_lip_laws(designs, runner=shared, progress=progress, scheduler=scheduler, workers=workers)
+    return {d.key: law.to_dict() for d, law in zip(study.designs, laws) if law.key != "default"}
 
 
 # ----------------------------------------------------------------------------- consolidation

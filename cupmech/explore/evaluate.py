@@ -116,7 +116,6 @@ def evaluate_designs(study, designs: list[dict], out, runner, batch: str, progre
     BatchResult
     """
     from cupmech.explore.campaign import campaign_success
-    from cupmech.explore.mass import gripper_mass
     from cupmech.explore.schema import with_designs
     from cupmech.study.run import run_study
 
@@ -134,16 +133,24 @@ def evaluate_designs(study, designs: list[dict], out, runner, batch: str, progre
         run = run_study(st, out / "evals" / batch, runner=runner, plots=False, progress=progress)
         points = run.points_path
         camp = campaign_success(study, todo, out / "evals" / f"{batch}_campaign", runner, campaign_states, progress)
-        ck = study.base.conditions[0].key
         wall = (time.perf_counter() - t0) / len(todo)
         for did, p in todo.items():
-            entry = run.summary["designs"][f"d{did}"][ck]
-            law = run.summary.get("lip_laws", {}).get(f"d{did}", {})
-            row = {"design_id": did, "fidelity": "reduced", "batch": batch, **{f"param:{k}": v for k, v in p.items()},
-                   **objectives_of(entry), "campaign_success": camp.get(did, math.nan),
-                   "mass": 1e3 * gripper_mass(study, p), "n_points": int(entry["rectangle_points"]["n"] if
-                   entry.get("rectangle_points") else 0) + int(entry["attitude_points"]["n"] if entry.get("attitude_points")
-                   else 0), "lip_law": law.get("key", "default"), "lip_check_max_abs_N": law.get("check_max_abs_N"),
-                   "wall_time_s": wall, "model_version": run.summary["model_version"]}
-            cache.put(row)
+            cache.put(_row(study, did, p, batch, run.summary, camp.get(did, math.nan), wall))
     return BatchResult([cache.get(did) for did in ids], points)
+
+
+def _n(block) -> int:
+    return int(block["n"]) if block else 0
+
+
+def _row(study, did: str, params: dict, batch: str, summary: dict, campaign: float, wall: float) -> dict:
+    """The row of one evaluated design (``designs.parquet``)."""
+    from cupmech.explore.mass import gripper_mass
+
+    entry = summary["designs"][f"d{did}"][study.base.conditions[0].key]
+    law = summary.get("lip_laws", {}).get(f"d{did}", {})
+    return {"design_id": did, "fidelity": "reduced", "batch": batch, **{f"param:{k}": v for k, v in params.items()},
+            **objectives_of(entry), "campaign_success": campaign, "mass": 1e3 * gripper_mass(study, params),
+            "n_points": _n(entry.get("rectangle_points")) + _n(entry.get("attitude_points")),
+            "lip_law": law.get("key", "default"), "lip_check_max_abs_N": law.get("check_max_abs_N"),
+            "wall_time_s": wall, "model_version": summary["model_version"]}

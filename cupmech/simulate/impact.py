@@ -145,7 +145,8 @@ def load_impact_designs(gripper="md_gripper.toml", quadrotor=None, pneumatics=No
 
 def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_ys, dv_zs, phi_e,
                     fidelity="reduced", quadrotor=None, pneumatics=None, surface=None, model=None,
-                    overrides=None, seed=None, record=False, step_size=None, record_every: int = 5) -> ImpactResult:
+                    overrides=None, seed=None, record=False, step_size=None, record_every: int = 5,
+                    lip_law: str = "own") -> ImpactResult:
     """Simulate one planar perch impact and classify its outcome from the mechanics.
 
     Parameters
@@ -178,6 +179,11 @@ def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_y
     step_size : float, optional
         Time step [s]; default ``model.solver.reduced_step_size`` (``reduced``) or
         ``model.solver.full_step_size`` (``full``; ``step_size`` when unset).
+    lip_law : {"own", "table"}
+        Reduced model: ``own`` (default) -- the lip table fitted to this lip
+        (:func:`cupmech.model.liplaw.resolve_model`; refused when no fit of it is cached);
+        ``table`` -- the model's table whatever the lip, for experiments that isolate one
+        mechanism (e.g. a frictionless surface at the contacts with the lip law unchanged).
 
     Returns
     -------
@@ -196,7 +202,9 @@ def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_y
     if isinstance(record_every, bool) or not isinstance(record_every, int) or not 1 <= record_every <= 1000:
         raise CupmechInputError(f"simulate_impact: record_every must be an integer in 1 .. 1000, got {record_every!r}")
     designs = load_impact_designs(gripper, quadrotor, pneumatics, surface, model, overrides)
-    if fidelity == "reduced":  # the reduced lip's table must be fitted to this lip (cupmech.model.liplaw)
+    if lip_law not in ("own", "table"):
+        raise CupmechInputError(f"simulate_impact: lip_law must be 'own' or 'table', got {lip_law!r}")
+    if fidelity == "reduced" and lip_law == "own":  # the reduced lip's table fitted to this lip (cupmech.model.liplaw)
         from cupmech.model.liplaw import resolve_model
 
         designs["model"] = resolve_model(designs["gripper"].cup, designs["model"], designs["surface"])

@@ -137,6 +137,26 @@ def test_best_designs_by_mean_rank(tmp_path):
     assert [r["trial"] for r in best_designs(st, front, 2)] == [0, 1]
 
 
+@pytest.mark.parametrize("name", ["explore_smoke", "explore_md_gripper"])
+def test_shipped_explore_studies_load(name):
+    from cupmech.explore.schema import load_explore_study
+
+    st = load_explore_study(name)
+    assert st.base.simulator == "cupmech.simulate:simulate_impact", "shipped studies use the real simulator"
+    for p in st.parameters:
+        assert p.low < p.high and p.source
+    assert len(st.fingerprint()) == 64
+
+
+def test_the_real_search_declares_the_issues_parameters():
+    from cupmech.explore.schema import load_explore_study
+
+    keys = set(load_explore_study("explore_md_gripper").keys)
+    assert {"md_gripper:wheel.alpha_w", "md_gripper:wheel.r_w", "md_gripper:wheel.spring_stiffness",
+            "md_gripper:wheel.travel", "ss_cup:dimensions.t1", "ss_cup:materials.outer_shore_a", "ss_cup:dimensions.D1",
+            "ss_cup:trigger.r_h", "pneumatics:pump.max_vacuum", "surface_glass:contact.mu"} <= keys
+
+
 # ----------------------------------------------------------------------------- bad input
 @pytest.mark.parametrize("extra, params, needle", [
     ("", '[parameters."md_gripper:wheel.alpha_w"]\nlow = 40\nhigh = 20\nunit = "deg"\nsource = "t"\n', "low < high"),

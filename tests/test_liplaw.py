@@ -8,7 +8,7 @@
   which differs from the default's and matches a fresh ANCF run of that lip at a vacuum and
   depths that neither the fit nor its recorded check used, within the fit's stated error (its
   check's largest difference) times 1.5 -- the margin for other interpolation intervals of the
-  same table; the fitted lip then simulates.
+  same table; the fitted lip then simulates, and a map study over t1 lists the law it used.
 """
 
 from __future__ import annotations
@@ -79,3 +79,31 @@ def test_thicker_lip_gets_its_own_fitted_table(tmp_path, monkeypatch):
     assert liplaw.resolve_model(d["cup"], d["model"], d["surface"]).reduced_lip.table == law.table
     res = simulate_impact("md_gripper.toml", phi_s=math.radians(70), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, overrides=THICK)
     assert res.outcome in ("success", "v_failure", "a_failure")
+    # a map study over t1 (the trap: it ran with the 1.0 mm table for every lip) lists the law it used
+    from cupmech.study.run import run_study
+
+    study = tmp_path / "t1.toml"
+    study.write_text(_T1_STUDY)
+    summ = run_study(study, tmp_path / "map", workers=1, progress=False, plots=False).summary
+    (key, rec), = summ["lip_laws"].items()
+    assert "t1=1.6mm" in key and rec["key"] == law.key and rec["table"] == law.table and not rec["fitted_now"]
+
+
+_T1_STUDY = """name = "t1_axis"
+seed = 1
+designs = ["md_gripper"]
+[design_axes."ss_cup:dimensions.t1"]
+values = [1.0, 1.6]
+unit = "mm"
+[[conditions]]
+phi_s = { value = 70, unit = "deg" }
+l_zs = { value = 0.25, unit = "m" }
+[[sweeps]]
+name = "attitude"
+[sweeps.axes.phi_e]
+values = [0]
+unit = "deg"
+[sweeps.fixed]
+dv_zs = { value = -0.5, unit = "m/s" }
+dv_ys = { value = 0.3, unit = "m/s" }
+"""

@@ -14,9 +14,10 @@ from study_helpers import study_text, write_study
 
 import tomllib
 
-# map studies (cupmech map) have [[sweeps]]; other commands keep their own study files in studies/
+# map studies (cupmech map) have [[sweeps]]; other commands keep their own study files in studies/ (explore
+# studies have [[sweeps]] and [parameters]: tests/test_explore.py)
 STUDIES = sorted(p for p in (Path(__file__).resolve().parents[1] / "studies").glob("*.toml")
-                 if "sweeps" in tomllib.loads(p.read_text()))
+                 if "sweeps" in (d := tomllib.loads(p.read_text())) and "parameters" not in d)
 
 
 @pytest.mark.parametrize("path", STUDIES, ids=[p.stem for p in STUDIES])

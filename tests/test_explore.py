@@ -14,13 +14,11 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 from pathlib import Path
 
 import pytest
 
 from cupmech.cli.main import main
-from cupmech.errors import CupmechInputError
 
 ROOT = Path(__file__).resolve().parents[1]
 FAKE = ROOT / "tests" / "fake_simulator.py"
@@ -40,7 +38,7 @@ high = 6.8
 unit = "mm"
 source = "test"
 """
-    return (f'name = "explore_test"\nseed = 3\ndesigns = ["md_gripper"]\n'
+    return ('name = "explore_test"\nseed = 3\ndesigns = ["md_gripper"]\n'
             + (f'simulator = "{FAKE}:fake_simulator"\n' if sim else "") + """
 [[conditions]]
 phi_s = { value = 70, unit = "deg" }

@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -311,20 +310,9 @@ def parse_explore_study(raw: dict, path: str | Path = "<explore study>") -> Expl
 
 def load_explore_study(path: str | Path) -> ExploreStudy:
     """Read, validate and resolve an explore study file (a bare name is looked up in ``studies/``)."""
-    p = Path(path)
-    if not p.is_file():
-        alt = Path(__file__).resolve().parents[2] / "studies" / p.name
-        for c in (alt, alt.with_name(alt.name + ".toml")):
-            if not p.is_absolute() and c.is_file():
-                p = c
-                break
-        else:
-            raise CupmechInputError(f"{path}: explore study file not found")
-    try:
-        with open(p, "rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise CupmechInputError(f"{p}: invalid TOML: {exc}") from None
+    from cupmech.study.schema import read_study_file
+
+    p, raw = read_study_file(path, "explore study file")
     return parse_explore_study(raw, p)
 
 

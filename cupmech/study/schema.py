@@ -80,7 +80,7 @@ from cupmech.errors import CupmechInputError
 __all__ = [
     "INPUTS", "SWEEP_AXES", "DEFAULT_SIMULATOR",
     "StudyFile", "Axis", "Sweep", "Condition", "DesignVariant", "Study",
-    "load_study", "parse_study",
+    "load_study", "parse_study", "read_study_file",
 ]
 
 #: default simulator of a study: ``module:function``
@@ -781,6 +781,19 @@ def load_study(path: str | Path) -> Study:
     CupmechInputError
         Missing file, invalid TOML, or invalid content (one line naming the field).
     """
+    p, raw = read_study_file(path)
+    return parse_study(raw, p)
+
+
+def read_study_file(path: str | Path, what: str = "study file") -> tuple[Path, dict]:
+    """Find a study file (a bare name is also looked up in the repository's ``studies/``, with
+    or without ``.toml``) and parse its TOML; ``(path, raw)``.
+
+    Raises
+    ------
+    CupmechInputError
+        Missing file (``<path>: <what> not found``) or invalid TOML.
+    """
     p = Path(path)
     if not p.is_file():
         alt = Path(__file__).resolve().parents[2] / "studies" / p.name
@@ -789,10 +802,10 @@ def load_study(path: str | Path) -> Study:
                 p = c
                 break
         else:
-            raise CupmechInputError(f"{path}: study file not found")
+            raise CupmechInputError(f"{path}: {what} not found")
     try:
         with open(p, "rb") as fh:
             raw = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise CupmechInputError(f"{p}: invalid TOML: {exc}") from None
-    return parse_study(raw, p)
+    return p, raw

@@ -218,6 +218,30 @@ def test_killed_search_resumes_to_the_same_front(tmp_path, monkeypatch):
     assert len(b.to_pandas()) == n_a
 
 
+def test_designs_whose_lip_cannot_be_fitted_are_infeasible(tmp_path, monkeypatch):
+    """The real simulator, a t1 parameter and lip fits that never converge: the designs of other
+    lips are recorded as infeasible (zero window, rectangle and campaign share, their reason),
+    told to the search as failed trials (an empty front), and the run completes."""
+    from cupmech.explore.run import run_explore
+    from cupmech.model import liplaw
+
+    monkeypatch.setenv("CUPMECH_LIP_CACHE", str(tmp_path / "lips"))
+    monkeypatch.setattr(liplaw, "_fit_task", lambda task: (_ for _ in ()).throw(RuntimeError("SolveDynamic terminated")))
+    f = tmp_path / "s.toml"
+    f.write_text(_study_text('[optimise]\npopulation = 2\ngenerations = 1\nobjectives = ["window_width", "mass"]\n',
+                             '[parameters."ss_cup:dimensions.t1"]\nlow = 0.6\nhigh = 1.6\nunit = "mm"\nsource = "t"\n',
+                             sim=False).replace("values = [-1.5, -1.0, -0.5, -0.1]", "values = [-0.5]")
+                 .replace("values = [-40, -25, -10, 0, 10, 25, 40]", "values = [0]"))
+    run = run_explore(f, tmp_path / "out", workers=1, progress=False, quiet=True)
+    s = run.summary
+    assert len(s["infeasible"]) == 2 and all("SolveDynamic terminated" in r["infeasible"] for r in s["infeasible"])
+    assert s["pareto"]["designs"] == []
+    d = run.to_pandas().set_index("design_id")
+    assert d.loc[s["paper_design"]["design_id"], "infeasible"] == ""          # the paper's lip is the table's
+    bad = d[d["infeasible"] != ""]
+    assert (bad["window_width"] == 0).all() and (bad["campaign_success"] == 0).all() and (bad["mass"] > 0).all()
+
+
 # ----------------------------------------------------------------------------- smoke study (CI)
 def test_smoke_study(tmp_path):
     """studies/explore_smoke.toml end to end on the reduced model (and one full-model point)."""

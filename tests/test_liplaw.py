@@ -107,3 +107,29 @@ unit = "deg"
 dv_zs = { value = -0.5, unit = "m/s" }
 dv_ys = { value = 0.3, unit = "m/s" }
 """
+
+
+def test_a_lip_that_cannot_be_fitted_is_recorded_and_refused(tmp_path, monkeypatch):
+    """An ANCF experiment that does not converge: the fit is recorded as failed (not tried again),
+    a simulation of that lip is refused in one line naming the experiment."""
+    from cupmech.simulate import simulate_impact
+    from cupmech.study.execute import Runner
+
+    monkeypatch.setenv("CUPMECH_LIP_CACHE", str(tmp_path))
+    calls = []
+
+    def no_convergence(task):
+        calls.append(task["kind"])
+        raise RuntimeError("SolveDynamic terminated")
+
+    monkeypatch.setattr(liplaw, "_fit_task", no_convergence)
+    d = liplaw.designs_of("md_gripper.toml", overrides={"ss_cup:dimensions.t1": 0.6e-3})
+    law, = liplaw.ensure_lip_laws([d], runner=Runner(1), progress=False)
+    assert law.failed and "SolveDynamic terminated" in law.failed and not law.table
+    n = len(calls)
+    law2, = liplaw.ensure_lip_laws([d], runner=Runner(1), progress=False)
+    assert law2.failed == law.failed and len(calls) == n          # not tried again
+    with pytest.raises(CupmechInputError) as e:
+        simulate_impact("md_gripper.toml", phi_s=math.radians(70), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0,
+                        overrides={"ss_cup:dimensions.t1": 0.6e-3})
+    assert "\n" not in str(e.value) and "no lip law can be fitted" in str(e.value)

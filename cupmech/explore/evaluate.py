@@ -127,6 +127,8 @@ def evaluate_designs(study, designs: list[dict], out, runner, batch: str, progre
         if cache.get(did) is None:
             todo.setdefault(did, p)
     points = None
+    for did, reason in _unfittable(study, todo, runner, progress).items():
+        cache.put(_infeasible_row(study, did, todo.pop(did), batch, reason))
     if todo:
         t0 = time.perf_counter()
         st = with_designs(study, [(f"d{did}", p) for did, p in todo.items()])
@@ -153,4 +155,30 @@ def _row(study, did: str, params: dict, batch: str, summary: dict, campaign: flo
             **objectives_of(entry), "campaign_success": campaign, "mass": 1e3 * gripper_mass(study, params),
             "n_points": _n(entry.get("rectangle_points")) + _n(entry.get("attitude_points")),
             "lip_law": law.get("key", "default"), "lip_check_max_abs_N": law.get("check_max_abs_N"),
-            "wall_time_s": wall, "model_version": summary["model_version"]}
+            "infeasible": "", "wall_time_s": wall, "model_version": summary["model_version"]}
+
+
+def _unfittable(study, designs: dict, runner, progress) -> dict:
+    """``{design id: reason}`` of the designs whose lip law cannot be fitted (the fits that are
+    missing run here, on ``runner``, before the batch's impacts)."""
+    from cupmech.model import liplaw
+    from cupmech.study.schema import DEFAULT_SIMULATOR
+
+    if study.base.fidelity != "reduced" or study.base.simulator != DEFAULT_SIMULATOR or not designs:
+        return {}
+    aux = {k: study.base.aux_files.get(k) for k in ("quadrotor", "pneumatics", "surface", "model")}
+    ds = [liplaw.designs_of(study.base.designs[0].path, overrides=study.overrides(p), **aux) for p in designs.values()]
+    laws = liplaw.ensure_lip_laws(ds, runner=runner, progress=progress)
+    return {did: law.failed for did, law in zip(designs, laws) if law.failed}
+
+
+def _infeasible_row(study, did: str, params: dict, batch: str, reason: str) -> dict:
+    """A design that cannot be simulated (no lip law fits its lip): it perches nowhere (zero
+    window, rectangle and campaign share) and says why; its mass is still its own."""
+    from cupmech.explore.mass import gripper_mass
+    from cupmech.study.execute import simulator_model_version
+
+    return {"design_id": did, "fidelity": "reduced", "batch": batch, **{f"param:{k}": v for k, v in params.items()},
+            **objectives_of({"attitude_window": None, "rectangle": None}), "campaign_success": 0.0,
+            "mass": 1e3 * gripper_mass(study, params), "n_points": 0, "lip_law": "failed", "lip_check_max_abs_N": None,
+            "infeasible": reason, "wall_time_s": 0.0, "model_version": simulator_model_version(study.base.simulator)}

@@ -99,7 +99,10 @@ def search(study, out, evaluate, progress=None) -> list:
         gen = running[0].number // o.population
         rows = evaluate([{k: float(t.params[k]) for k in study.keys} for t in running], f"opt{gen:03d}")
         for t, r in zip(running, rows):
-            st.tell(t.number, _values(r, o.objectives))
+            if r.get("infeasible"):     # no lip law fits its lip: not a design the front can hold
+                st.tell(t.number, state=TrialState.FAIL)
+            else:
+                st.tell(t.number, _values(r, o.objectives))
     return st.trials
 
 

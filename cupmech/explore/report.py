@@ -113,6 +113,8 @@ def write_outputs(study, out: Path, summary: dict, states, wall: float) -> list[
                "campaign": {"n_states": 0 if states is None else int(len(states)), "gripper": study.campaign.gripper,
                             "recorded_success": None if states is None or not len(states) else
                             float((states["outcome"] == "success").mean())},
+               "infeasible": [{"design_id": r["design_id"], "infeasible": r["infeasible"]} for r in rows
+                              if r.get("infeasible")],
                **summary, "run": {"n_designs": int(len(designs)), "wall_time_s": wall}}
     atomic_write_text(out / "summary.json", json.dumps(to_jsonable(summary), indent=2) + "\n")
     plots = []
@@ -126,6 +128,11 @@ def write_outputs(study, out: Path, summary: dict, states, wall: float) -> list[
                              out / "plots" / "pareto")
     atomic_write_text(out / "report.md", _report(study, summary))
     return plots
+
+
+def designs_infeasible(s: dict) -> list[str]:
+    """The reasons recorded for the designs that could not be simulated (``summary["infeasible"]``)."""
+    return [f"{r['design_id']}: {r['infeasible']}" for r in s.get("infeasible", [])]
 
 
 def _report(study, s: dict) -> str:
@@ -142,6 +149,10 @@ def _report(study, s: dict) -> str:
     pd_ = s["paper_design"]
     L += ["", "## The paper's design", "", "| objective | value | unit |", "|---|---|---|"]
     L += [f"| {o} | {_fmt(pd_.get(o))} | {OBJECTIVES[o][1]} |" for o in OBJECTIVES]
+    bad = designs_infeasible(s)
+    if bad:
+        L += ["", f"{len(bad)} designs could not be simulated (no lip law fits their lip; counted as perching nowhere "
+              "in the sensitivity, left out of the search): " + "; ".join(bad[:5]) + (" ..." if len(bad) > 5 else "")]
     camp = s["campaign"]
     if camp["n_states"]:
         L += ["", f"Campaign: {camp['n_states']} contact states of the {camp['gripper']} flights; their recorded impact "

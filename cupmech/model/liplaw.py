@@ -197,7 +197,10 @@ def resolve_model(cup, model, surface):
     fp = lip_fingerprint(cup, model, surface)
     if fp == _table_fingerprint(model):
         return model
-    path = cached_table(law_key(cup, model, surface))
+    key = law_key(cup, model, surface)
+    path = cached_table(key)
+    if not path.is_file() and _failure(key):
+        raise CupmechInputError(f"no lip law can be fitted to this lip: {_failure(key)}")
     if not path.is_file():
         raise CupmechInputError(
             f"lip ({_describe(cup, surface)}) is not the lip the reduced lip table {model.reduced_lip.table} was fitted "
@@ -223,15 +226,20 @@ class LipLaw:
         Its ``[fitted_lip]`` record (empty for the default table).
     fitted_now : bool
         Whether :func:`ensure_lip_laws` fitted it in this call.
+    failed : str
+        Why the lip could not be fitted ("" when it was): its ANCF experiments did not converge
+        (the failure is cached too and not tried again).
     """
 
     key: str
     table: str
     record: dict = field(default_factory=dict)
     fitted_now: bool = False
+    failed: str = ""
 
     def to_dict(self) -> dict:
-        return {"key": self.key, "table": self.table, "fitted_now": self.fitted_now, **self.record}
+        return {"key": self.key, "table": self.table, "fitted_now": self.fitted_now, "failed": self.failed,
+                **self.record}
 
 
 def _seal_angles(cup, blocks) -> tuple[float, ...]:
@@ -266,7 +274,16 @@ def fit_tasks(key: str, designs: dict) -> list[dict]:
 
 
 def run_fit_task(task: dict) -> dict:
-    """Run one ANCF experiment of :func:`fit_tasks` (in a worker); returns its raw result."""
+    """Run one ANCF experiment of :func:`fit_tasks` (in a worker); returns its raw result, or
+    ``error`` (one line) when the ANCF lip's solver does not get through the experiment."""
+    try:
+        return _fit_task(task)
+    except Exception as exc:  # the ANCF lip does not converge (e.g. a thin, soft lip folding under the vacuum)
+        return {"point_id": task["point_id"], "key": task["key"], "kind": task["kind"], "task": {},
+                "error": f"{task['kind']} experiment: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"}
+
+
+def _fit_task(task: dict) -> dict:
     from cupmech.model import lipfit as L
 
     kw = {"cup": task["cup"], "model": task["model"], "surface": task["surface"]}
@@ -428,6 +445,8 @@ def ensure_lip_laws(designs: list[dict], runner=None, progress=None, scheduler=N
         p = cached_table(key)
         if p.is_file():
             out.append(LipLaw(key, str(p), _record(str(p), p.stat().st_mtime) or {}))
+        elif _failure(key):
+            out.append(LipLaw(key, "", {}, failed=_failure(key)))
         else:
             todo.setdefault(key, ds)
             out.append(None)
@@ -438,9 +457,31 @@ def ensure_lip_laws(designs: list[dict], runner=None, progress=None, scheduler=N
         if law is None:
             key = law_key(ds["cup"], ds["model"], ds["surface"])
             p = cached_table(key)
-            law = LipLaw(key, str(p), _record(str(p), p.stat().st_mtime) or {}, fitted_now=True)
+            law = LipLaw(key, str(p), _record(str(p), p.stat().st_mtime) or {}, fitted_now=True) if p.is_file() \
+                else LipLaw(key, "", {}, fitted_now=True, failed=_failure(key))
         res.append(law)
     return res
+
+
+def _failure_path(key: str) -> Path:
+    return cache_dir() / f"lip_{key}.failed.json"
+
+
+def _failure(key: str) -> str:
+    """Why the fit ``key`` failed ("" when it did not)."""
+    p = _failure_path(key)
+    return json.loads(p.read_text())["reason"] if p.is_file() else ""
+
+
+def _write_failure(key: str, designs: dict, errors: list) -> None:
+    """Record a fit whose ANCF experiments did not all converge (not tried again)."""
+    from cupmech.study.store import atomic_write_text
+
+    cache_dir().mkdir(parents=True, exist_ok=True)
+    lip = lip_design(designs["cup"], designs["model"], designs["surface"])
+    reason = (f"the ANCF lip ({_describe(designs['cup'], designs['surface'])}) does not converge in its "
+              f"{'; '.join(errors)}")
+    atomic_write_text(_failure_path(key), json.dumps({"key": key, "fit": FIT_VERSION, "reason": reason, "lip": lip}))
 
 
 def _fit_all(todo: dict, runner, progress, scheduler, workers) -> None:
@@ -462,7 +503,11 @@ def _fit_all(todo: dict, runner, progress, scheduler, workers) -> None:
         got[r["key"]].append(r)
         bar.update(1)
         if len(got[r["key"]]) == left[r["key"]]:
-            assemble_fit(r["key"], todo[r["key"]], got[r["key"]], cached_table(r["key"]))
+            errors = sorted({x["error"] for x in got[r["key"]] if "error" in x})
+            if errors:
+                _write_failure(r["key"], todo[r["key"]], errors)
+            else:
+                assemble_fit(r["key"], todo[r["key"]], got[r["key"]], cached_table(r["key"]))
 
     try:
         runner.run(tasks, on_result, fn=run_fit_task)

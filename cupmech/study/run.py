@@ -337,6 +337,9 @@ def _lip_laws(study, shared, progress, scheduler=None, workers=None) -> dict:
     aux = {k: study.aux_files.get(k) for k in ("quadrotor", "pneumatics", "surface", "model")}
     designs = [liplaw.designs_of(d.path, overrides=d.overrides, **aux) for d in study.designs]
     laws = liplaw.ensure_lip_laws(designs, runner=shared, progress=progress, scheduler=scheduler, workers=workers)
+    for d, law in zip(study.designs, laws):
+        if law.failed:
+            raise CupmechInputError(f"design {d.key!r}: no lip law can be fitted to its lip: {law.failed}")
     return {d.key: law.to_dict() for d, law in zip(study.designs, laws) if law.key != "default"}
 
 

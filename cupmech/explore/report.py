@@ -26,7 +26,14 @@ def _fmt(v, nd=3) -> str:
     return f"{v + 0.0:.{nd}g}" if isinstance(v, (int, float)) else str(v)
 
 
-def plot_morris(morris: dict, ax_grid=None):
+def _label(o: str) -> str:
+    """An objective with its unit, e.g. ``mass [g]``."""
+    from cupmech.explore.schema import OBJECTIVES
+
+    return f"{o} [{OBJECTIVES[o][1]}]"
+
+
+def plot_morris(morris: dict):
     """μ* against σ per objective, one panel each, points labelled by parameter."""
     from cupmech.export.plots import new_figure
 
@@ -38,7 +45,7 @@ def plot_morris(morris: dict, ax_grid=None):
             x, y = v["mu_star"] or 0.0, v["sigma"] or 0.0
             ax.scatter([x], [y], s=14)
             ax.annotate(k.rpartition(".")[2], (x, y), fontsize=6)
-        ax.set_title(o, fontsize=8)
+        ax.set_title(_label(o), fontsize=8)
         ax.set_xlabel("mu*", fontsize=7)
         ax.set_ylabel("sigma", fontsize=7)
         ax.tick_params(labelsize=6)
@@ -80,8 +87,8 @@ def plot_pareto(designs, front: list[dict], paper: dict, objectives: list[str]):
         if front:
             ax.scatter([r[o0] for r in front], [r[o] for r in front], s=16, c="tab:blue", label="Pareto front")
         ax.scatter([paper[o0]], [paper[o]], s=60, marker="*", c="tab:red", label="paper design")
-        ax.set_xlabel(o0, fontsize=7)
-        ax.set_ylabel(o, fontsize=7)
+        ax.set_xlabel(_label(o0), fontsize=7)
+        ax.set_ylabel(_label(o), fontsize=7)
         ax.tick_params(labelsize=6)
         if i == 0:
             ax.legend(fontsize=6)

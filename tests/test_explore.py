@@ -108,17 +108,17 @@ def test_mass_is_linear_in_the_densities():
 
 
 def test_d1_sets_the_lip_free_length(tmp_path):
-    """A D1 parameter moves the mouth: free length (D1/2 - root radius) / sin(cone angle)."""
+    """A D1 parameter moves the mouth along the cone: the free length by dD1 / (2 sin(cone angle))."""
     from cupmech.explore.schema import parse_explore_study
     import tomllib
 
     raw = tomllib.loads(_study_text(params='[parameters."ss_cup:dimensions.D1"]\nlow = 26\nhigh = 34\nunit = "mm"\n'
                                     'source = "test"\n'))
     st = parse_explore_study(raw, tmp_path / "s.toml")
-    ovr = st.overrides({"ss_cup:dimensions.D1": 0.030})
-    assert ovr["ss_cup:lip.free_length"] == pytest.approx((0.015 - 0.007) / math.sin(math.radians(55.0)), rel=1e-9)
-    # the design files' own free length (9.8 mm) is this relation at D1 = 30 mm
-    assert ovr["ss_cup:lip.free_length"] == pytest.approx(0.0098, abs=5e-5)
+    # the design files' D1 (30 mm) gives their own lip (free length 9.8 mm, the relation's 9.77 rounded)
+    assert st.overrides({"ss_cup:dimensions.D1": 0.030})["ss_cup:lip.free_length"] == pytest.approx(0.0098, rel=1e-12)
+    ovr = st.overrides({"ss_cup:dimensions.D1": 0.034})
+    assert ovr["ss_cup:lip.free_length"] == pytest.approx(0.0098 + 0.002 / math.sin(math.radians(55.0)), rel=1e-9)
 
 
 def test_best_designs_by_mean_rank(tmp_path):

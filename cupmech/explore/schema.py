@@ -37,9 +37,11 @@ and attitude window) with these tables more::
     max_points = 40                             # of each design's reduced points (seeded subsample)
     paper = true                                # the paper's design with the full model too
 
-A parameter on the cup's ``dimensions.D1`` also sets the lip's free length to reach the new
-mouth radius, ``(D1/2 - root_radius) / sin(cone_angle)`` (the relation ``geometry/ss_cup.toml``
-derives it by), unless the free length is a parameter itself.
+A parameter on the cup's ``dimensions.D1`` also moves the lip's free length to reach the new
+mouth radius: by ``dD1 / (2 sin(cone_angle))`` from the design file's value (the relation
+``geometry/ss_cup.toml`` derives it by, ``(D1/2 - root_radius) / sin(cone_angle)``, taken as an
+increment so that the design files' D1 gives their own lip), unless the free length is a
+parameter itself.
 """
 
 from __future__ import annotations
@@ -193,10 +195,10 @@ class ExploreStudy:
         d1 = f"{cstem}:dimensions.D1"
         fl = f"{cstem}:lip.free_length"
         if d1 in params and fl not in params:
-            lip = self.base.design_state[gripper.stem]["cup"]["lip"]
-            r0 = out.get(f"{cstem}:lip.root_radius", lip["root_radius"])
-            a0 = out.get(f"{cstem}:lip.cone_angle", lip["cone_angle"])
-            out[fl] = (0.5 * out[d1] - r0) / math.sin(a0)
+            cup = self.base.design_state[gripper.stem]["cup"]
+            a0 = out.get(f"{cstem}:lip.cone_angle", cup["lip"]["cone_angle"])
+            # the mouth radius moves by dD1 / 2 along the cone: the free length by dD1 / (2 sin(cone))
+            out[fl] = cup["lip"]["free_length"] + 0.5 * (out[d1] - cup["dimensions"]["D1"]) / math.sin(a0)
         return out
 
     def fingerprint(self) -> str:

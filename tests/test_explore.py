@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from cupmech.cli.main import main
+from cupmech.errors import CupmechInputError
 
 ROOT = Path(__file__).resolve().parents[1]
 FAKE = ROOT / "tests" / "fake_simulator.py"
@@ -119,6 +120,37 @@ def test_d1_sets_the_lip_free_length(tmp_path):
     assert st.overrides({"ss_cup:dimensions.D1": 0.030})["ss_cup:lip.free_length"] == pytest.approx(0.0098, rel=1e-12)
     ovr = st.overrides({"ss_cup:dimensions.D1": 0.034})
     assert ovr["ss_cup:lip.free_length"] == pytest.approx(0.0098 + 0.002 / math.sin(math.radians(55.0)), rel=1e-9)
+
+
+def test_parameter_grid(tmp_path):
+    """A step puts values on low + k step (clamped to the bounds); the search asks on the grid."""
+    import tomllib
+
+    from cupmech.explore.optimise import search
+    from cupmech.explore.schema import parse_explore_study
+
+    txt = _study_text('[optimise]\npopulation = 3\ngenerations = 2\nobjectives = ["window_width", "mass"]\n',
+                      '[parameters."md_gripper:wheel.alpha_w"]\nlow = 20\nhigh = 40\nunit = "deg"\nstep = 5\n'
+                      'source = "t"\n')
+    st = parse_explore_study(tomllib.loads(txt), tmp_path / "s.toml")
+    p = st.parameters[0]
+    assert p.step == pytest.approx(math.radians(5.0))
+    assert p.snap(math.radians(27.4)) == pytest.approx(math.radians(25.0))
+    assert p.snap(math.radians(41.0)) == pytest.approx(math.radians(40.0))
+    asked = []
+
+    def evaluate(designs, batch):
+        asked.extend(d[p.key] for d in designs)
+        return [{"design_id": str(i), "window_width": 1.0, "mass": 1.0} for i, _ in enumerate(designs)]
+
+    search(st, tmp_path, evaluate)
+    assert len(asked) == 6
+    for v in asked:
+        k = (v - p.low) / p.step
+        assert abs(k - round(k)) < 1e-9
+    bad = txt.replace("step = 5", "step = 3")
+    with pytest.raises(CupmechInputError, match="step: must divide"):
+        parse_explore_study(tomllib.loads(bad), tmp_path / "s.toml")
 
 
 def test_best_designs_by_mean_rank(tmp_path):

@@ -1,6 +1,6 @@
 """Multi-objective design search with optuna (imported lazily), resumable from its storage.
 
-The trials live in an optuna SQLite storage, ``DIR/optuna.db`` (study name: the explore study's
+A parameter with a ``step`` is asked as its grid index. The trials live in an optuna SQLite storage, ``DIR/optuna.db`` (study name: the explore study's
 name and fingerprint). The search runs in generations of ``population`` designs: all of a
 generation's trials are asked, then evaluated together (:func:`cupmech.explore.evaluate
 .evaluate_designs`, in parallel on the runner), then told. The sampler (NSGA-II or TPE) is made
@@ -43,6 +43,12 @@ def _sampler(study, number: int):
     return optuna.samplers.NSGAIISampler(population_size=o.population, seed=seed)
 
 
+def _design(study, params: dict) -> dict:
+    """A trial's design [SI]: a stepped parameter is asked as its grid index (an integer, so the
+    grid is exact), the others as their value."""
+    return {p.key: (p.low + int(params[p.key]) * p.step if p.step else float(params[p.key])) for p in study.parameters}
+
+
 def _after_ask(number: int) -> None:
     """Called after each ask (a point where a search may be killed; tests replace it)."""
 
@@ -73,7 +79,7 @@ def search(study, out, evaluate, progress=None) -> list:
         ``evaluate(designs: list[dict], batch: str) -> list[row]`` (the objectives of each).
     """
     _optuna()
-    from optuna.distributions import FloatDistribution
+    from optuna.distributions import FloatDistribution, IntDistribution
     from optuna.trial import TrialState
 
     from cupmech.explore.evaluate import design_id
@@ -81,7 +87,8 @@ def search(study, out, evaluate, progress=None) -> list:
     o = study.optimise
     total = o.population * o.generations
     st = _open(study, out)
-    dists = {p.key: FloatDistribution(p.low, p.high) for p in study.parameters}
+    dists = {p.key: (IntDistribution(0, round((p.high - p.low) / p.step)) if p.step else FloatDistribution(p.low, p.high))
+             for p in study.parameters}
     while True:
         n = len(st.trials)
         running = [t for t in st.trials if t.state == TrialState.RUNNING]
@@ -91,13 +98,13 @@ def search(study, out, evaluate, progress=None) -> list:
             while len(st.trials) < end:
                 st.sampler = _sampler(study, len(st.trials))
                 tr = st.ask(dists)
-                tr.set_user_attr("design_id", design_id({k: float(tr.params[k]) for k in study.keys}))
+                tr.set_user_attr("design_id", design_id(_design(study, tr.params)))
                 _after_ask(tr.number)
             continue
         if not running:
             break
         gen = running[0].number // o.population
-        rows = evaluate([{k: float(t.params[k]) for k in study.keys} for t in running], f"opt{gen:03d}")
+        rows = evaluate([_design(study, t.params) for t in running], f"opt{gen:03d}")
         for t, r in zip(running, rows):
             if r.get("infeasible"):     # no lip law fits its lip: not a design the front can hold
                 st.tell(t.number, state=TrialState.FAIL)
@@ -111,5 +118,5 @@ def pareto_rows(study, out) -> list[dict]:
     st = _open(study, out)
     best = sorted(st.best_trials, key=lambda t: t.number)
     return [{"trial": t.number, "design_id": t.user_attrs.get("design_id"),
-             **{f"param:{k}": float(t.params[k]) for k in study.keys},
+             **{f"param:{k}": v for k, v in _design(study, t.params).items()},
              **dict(zip(study.optimise.objectives, map(float, t.values)))} for t in best]

@@ -8,6 +8,8 @@ and attitude window) with these tables more::
     low = 20
     high = 40
     unit = "deg"
+    step = 1                                    # optional: values on low + k step (designs then share
+                                                # lip laws: a lip parameter's grid bounds the fits)
     source = "Table II: 30 deg; the range Sec. IV-D discusses"
 
     [campaign]                                  # optional: the campaign whose contact states
@@ -86,10 +88,11 @@ class ParameterIn(_Strict):
     low: float = Field(allow_inf_nan=False)
     high: float = Field(allow_inf_nan=False)
     unit: str
+    step: float | None = Field(default=None, gt=0, allow_inf_nan=False)
     source: str = Field(min_length=1)
     note: str | None = None
 
-    _b = field_validator("low", "high", mode="before")(_no_bool)
+    _b = field_validator("low", "high", "step", mode="before")(_no_bool)
 
 
 class DensityIn(_Strict):
@@ -153,6 +156,13 @@ class Parameter:
     factor: float
     source: str
     base: float           # the design files' value [SI]
+    step: float | None = None   # the values' spacing [SI] (None: continuous)
+
+    def snap(self, v: float) -> float:
+        """``v`` [SI] on the parameter's grid ``low + k step`` (unchanged without a step)."""
+        if not self.step:
+            return float(v)
+        return min(max(self.low + round((float(v) - self.low) / self.step) * self.step, self.low), self.high)
 
     @property
     def short(self) -> str:
@@ -182,6 +192,11 @@ class ExploreStudy:
     @property
     def keys(self) -> tuple[str, ...]:
         return tuple(p.key for p in self.parameters)
+
+    def snap(self, params: dict[str, float]) -> dict[str, float]:
+        """A design with every parameter on its grid (:meth:`Parameter.snap`)."""
+        ps = {p.key: p for p in self.parameters}
+        return {k: ps[k].snap(v) if k in ps else float(v) for k, v in params.items()}
 
     def base_design(self) -> dict[str, float]:
         """The design files' values of the parameters [SI] (the paper's design)."""
@@ -276,8 +291,15 @@ def parse_explore_study(raw: dict, path: str | Path = "<explore study>") -> Expl
     keys = list(ex.parameters)
     lows = _bounds(raw, keys, ex.parameters, path, "low")
     highs = _bounds(raw, keys, ex.parameters, path, "high")
+    for k, p in ex.parameters.items():
+        if p.step is not None:
+            n = (p.high - p.low) / p.step
+            if abs(n - round(n)) > 1e-9 * max(1.0, n):
+                raise CupmechInputError(f"{where}: parameters.{k}.step: must divide high - low = {p.high - p.low:g} "
+                                        f"{p.unit}, got {p.step:g}")
     params = tuple(Parameter(k, lows[k][0], highs[k][0], ex.parameters[k].unit, lows[k][1], ex.parameters[k].source,
-                             _base_value(base, k)) for k in keys)
+                             _base_value(base, k), ex.parameters[k].step * lows[k][1] if ex.parameters[k].step else None)
+                   for k in keys)
     if ex.optimise.objectives is None:
         objs = ["window_width", "rectangle_area"] + (["campaign_success"] if (ex.campaign.study or ex.campaign.trials)
                                                      else []) + ["mass"]

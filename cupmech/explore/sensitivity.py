@@ -7,7 +7,8 @@
   parameters that matter most by Morris (Saltelli sampling, ``SALib.sample.sobol``), the other
   parameters held at the design files' values.
 
-Both sample in SI between each parameter's bounds, with the study seed.
+Both sample in SI between each parameter's bounds, with the study seed; a parameter with a
+``step`` is put on its grid (the analyses use the values evaluated).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def morris_designs(study) -> list[dict]:
     s = study.sensitivity
     X = morris.sample(problem(study.parameters), N=s.morris_trajectories, num_levels=s.morris_levels,
                       seed=study.seed)
-    return [dict(zip(study.keys, map(float, x))) for x in X]
+    return [study.snap(dict(zip(study.keys, map(float, x)))) for x in X]
 
 
 def _clean(v):
@@ -103,7 +104,7 @@ def sobol_designs(study, keys: list[str]) -> list[dict]:
     ps = [p for p in study.parameters if p.key in keys]
     X = sobol.sample(problem(ps), study.sensitivity.sobol_n, calc_second_order=False, seed=study.seed)
     base = {p.key: min(max(p.base, p.low), p.high) for p in study.parameters}
-    return [{**base, **dict(zip([p.key for p in ps], map(float, x)))} for x in X]
+    return [study.snap({**base, **dict(zip([p.key for p in ps], map(float, x)))}) for x in X]
 
 
 def sobol_analyse(study, keys: list[str], rows: list[dict], objectives) -> SensitivityResult:

@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 
 __all__ = [
     "Q", "CupDimensions", "CupMaterials", "TriggerParams", "LipParams", "CupDesign",
-    "WheelParams", "FixedParams", "GripperDesign", "QuadMass", "QuadGeometry", "QuadLimits",
+    "WheelParams", "FixedParams", "MountParams", "GripperDesign", "QuadMass", "QuadGeometry", "QuadLimits",
     "QuadrotorDesign", "PumpParams", "LineParams", "PneumaticsDesign", "SurfaceContact",
     "SurfaceDesign", "ModelContact", "ModelLip", "ModelLever", "ModelSolver", "ModelParams",
 ]
@@ -167,11 +167,39 @@ class FixedParams(_Section):
     standoff: Q("m", gt=0, le=0.5)
 
 
+class MountParams(_Section):
+    """Bending compliance of each cup's mount: the cup's holder turns about a hinge on its axis
+    against a rotational spring (0 stiffness: rigid, the holder is part of its carrier)."""
+
+    bending_stiffness: Q("N*m/rad", ge=0, le=1e4) = 0.0
+    hinge_offset: Q("m", gt=0, le=0.5) = 0.034
+    holder_mass: Q("kg", gt=0, le=1) = 0.003
+    holder_com_offset: Q("m", ge=0, le=0.5) = 0.010
+    holder_inertia: Q("kg*m^2", gt=0, le=1) = 2.9e-7
+    damping_ratio: Q("1", ge=0, le=2) = 0.05
+
+    @property
+    def compliant(self) -> bool:
+        return self.bending_stiffness > 0.0
+
+    @property
+    def hinge_inertia(self) -> float:
+        """The holder's inertia about its hinge [kg m^2]."""
+        d = self.hinge_offset - self.holder_com_offset
+        return self.holder_inertia + self.holder_mass * d * d
+
+    @property
+    def bending_damping(self) -> float:
+        """Viscous damping of the hinge [N m s/rad], ``2 zeta sqrt(k J_hinge)``."""
+        return 2.0 * self.damping_ratio * math.sqrt(self.bending_stiffness * self.hinge_inertia)
+
+
 class GripperDesign(_Design):
     kind: Literal["wheel", "fixed"]
     cup: CupDesign
     wheel: WheelParams | None = None
     fixed: FixedParams | None = None
+    mount: MountParams = MountParams()
 
     def model_post_init(self, __context) -> None:
         from cupmech.errors import CupmechInputError
@@ -304,6 +332,8 @@ class ModelSolver(_Section):
     #: cup has been sealed for hold_time continuously
     seal_loss_end: Literal["after_hold", "continuous"] = "after_hold"
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
+    #: largest step of the reduced model with compliant cup mounts (geometry/model.toml)
+    mount_step_size: Q("s", gt=0, le=1e-2) = 5.0e-5
     #: step of the full (ANCF-lip) impact model (geometry/model.toml); None: step_size
     full_step_size: Q("s", gt=0, le=1e-2) | None = None
     #: where in its step the full model evaluates the lips' follower pressure, as a fraction of

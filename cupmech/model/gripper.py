@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-__all__ = ["CupMount", "GripperHandle", "gripper_sides", "add_gripper", "slider_com_geometry", "chute_parameters"]
+__all__ = ["CupMount", "HolderHandle", "GripperHandle", "gripper_sides", "add_gripper", "slider_com_geometry", "chute_parameters"]
 
 
 @dataclass
@@ -39,6 +39,19 @@ class CupMount:
     cy: float
     nx: float
     ny: float
+    #: index of the cup's own holder body in ``GripperHandle.holders`` (compliant mount), -1:
+    #: the cup is part of its carrier
+    holder: int = -1
+
+
+@dataclass
+class HolderHandle:
+    """A cup's holder on a compliant mount: Exudyn node and body, the hinge connector, mass."""
+
+    node: int
+    body: int
+    spring: int
+    mass: float
 
 
 @dataclass
@@ -58,6 +71,10 @@ class GripperHandle:
     #: chute end stops left to the caller (``explicit_stops``): ``(k [N m/rad], c [N m s/rad],
     #: lower, upper [rad])`` of the slider angle relative to the airframe; None: in Exudyn
     stops: tuple | None = None
+    #: the cups' holders on compliant mounts (``GripperDesign.mount``), in mount order
+    holders: list = field(default_factory=list)
+    #: slider COM below the pivot [m] (after the holders took their mass)
+    r_cm: float = 0.0
 
 
 def gripper_sides(quad) -> tuple[float, ...]:
@@ -126,20 +143,26 @@ def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, v
     n_cups = len(gripper.cup_angles)
     # cups named by the sign of their angle beta on the wheel (neg / mid / pos)
     names = ["neg", "mid", "pos"] if n_cups == 3 else [f"{i}" for i in range(n_cups)]
+    mp = gripper.mount
     if gripper.kind == "fixed":
         h = GripperHandle(side=side, pivot_b=(y_g, -g.d_l1))
         h.mounts.append(CupMount(f"{_side_name(side)}/fixed", -1, y_g, -g.d_l1, 0.0, -1.0))
+        if mp.compliant:
+            _add_holders(mbs, h, mp, airframe.body, airframe.node, position, angle, velocity, gravity)
         return h
     w = gripper.wheel
     pivot_b = (y_g, -g.d_l1 + w.r_w)
     r_cm, j_cm = slider_com_geometry(gripper)
+    m_slider = w.slider_mass
+    if mp.compliant:
+        r_cm, j_cm, m_slider = _slider_without_holders(gripper, r_cm, j_cm)
     c, s = math.cos(angle), math.sin(angle)
     com_b = (pivot_b[0], pivot_b[1] - r_cm)
     px = position[0] + c * com_b[0] - s * com_b[1]
     py = position[1] + s * com_b[0] + c * com_b[1]
     node = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[px, py, angle],
                                        initialVelocities=[velocity[0], velocity[1], 0.0]))
-    body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=node, mass=w.slider_mass, inertia=j_cm))
+    body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=node, mass=m_slider, inertia=j_cm))
     mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=body))
     mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[gravity[0], gravity[1], 0.0]))
     m_air = mbs.AddMarker(MarkerBodyRigid(bodyNumber=airframe.body, localPosition=[pivot_b[0], pivot_b[1], 0.0]))
@@ -164,9 +187,69 @@ def add_gripper(mbs, *, gripper, quad, side: float, airframe, position, angle, v
             stickingStiffness=w.stop_stiffness if mu_c > 0.0 else 0.0,
             stickingDamping=c_stop if mu_c > 0.0 else 0.0))
     h = GripperHandle(side=side, pivot_b=pivot_b, node=int(node), body=int(body), spring=int(spring),
-                      mass=w.slider_mass, com_b=com_b, chute_friction_arm=mu_c * r_c, stops=stops)
+                      mass=m_slider, com_b=com_b, chute_friction_arm=mu_c * r_c, stops=stops, r_cm=r_cm)
     for i, beta in enumerate(gripper.cup_angles):
         nx, ny = math.sin(beta), -math.cos(beta)
         # mouth centre relative to the slider COM (which is r_cm below the pivot)
         h.mounts.append(CupMount(f"{_side_name(side)}/{names[i]}", 0, w.r_w * nx, w.r_w * ny + r_cm, nx, ny))
+    if mp.compliant:
+        _add_holders(mbs, h, mp, int(body), int(node), (px, py), angle, velocity, gravity)
     return h
+
+
+def _slider_without_holders(gripper, r_cm: float, j_cm: float) -> tuple[float, float, float]:
+    """``(r_cm, J_cm, mass)`` of a wheel slider whose cups' holders are bodies of their own
+    (compliant mounts): the design's slider mass and inertia are the assembled slider, so the
+    holders' mass and inertia come off it (the cups are symmetric about the middle one, so
+    its centre of mass stays on the axis, ``r_cm`` below the pivot)."""
+    w, mp = gripper.wheel, gripper.mount
+    d = w.r_w - mp.holder_com_offset           # holder COM from the pivot
+    n = len(gripper.cup_angles)
+    m = w.slider_mass - n * mp.holder_mass
+    if m <= 0.1 * w.slider_mass:
+        from cupmech.errors import CupmechInputError
+
+        raise CupmechInputError(f"{gripper.name}: mount.holder_mass x {n} leaves less than 10 % of wheel.slider_mass")
+    # moments about the pivot (y down positive): slider r_cm, holders d cos(beta)
+    ys = [d * math.cos(b) for b in gripper.cup_angles]
+    y_new = (w.slider_mass * r_cm - mp.holder_mass * sum(ys)) / m
+    j_pivot = j_cm + w.slider_mass * r_cm**2
+    j_pivot -= n * (mp.holder_inertia + mp.holder_mass * d * d)
+    j_new = j_pivot - m * y_new**2
+    return y_new, max(j_new, 0.05 * w.slider_inertia), m
+
+
+def _add_holders(mbs, h: GripperHandle, mp, carrier_body: int, carrier_node: int, position, angle: float,
+                 velocity, gravity) -> None:
+    """Give every cup mount of ``h`` its own holder body on a compliant mount: a revolute joint
+    at the hinge, ``mp.hinge_offset`` behind the mouth centre on the cup axis, and a rotational
+    spring-damper ``mp.bending_stiffness`` / ``mp.bending_damping`` between the carrier's and
+    the holder's angle. The holder's centre of mass is ``mp.holder_com_offset`` behind the
+    mouth centre; the mounts are re-written relative to it. ``position``, ``angle``,
+    ``velocity``: the carrier's initial COM state (every body starts at rest relative to it)."""
+    from exudyn.itemInterface import (LoadMassProportional, MarkerBodyMass, MarkerBodyRigid, MarkerNodeCoordinate,
+                                      NodeRigidBody2D, ObjectConnectorCoordinateSpringDamper, ObjectJointRevolute2D,
+                                      ObjectRigidBody2D)
+
+    c, s = math.cos(angle), math.sin(angle)
+    k, damp = mp.bending_stiffness, mp.bending_damping
+    c_car = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=carrier_node, coordinate=2))
+    for i, mt in enumerate(h.mounts):
+        # holder COM and hinge in the carrier's frame
+        gx, gy = mt.cx - mp.holder_com_offset * mt.nx, mt.cy - mp.holder_com_offset * mt.ny
+        hx, hy = mt.cx - mp.hinge_offset * mt.nx, mt.cy - mp.hinge_offset * mt.ny
+        px, py = position[0] + c * gx - s * gy, position[1] + s * gx + c * gy
+        node = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[px, py, angle],
+                                           initialVelocities=[velocity[0], velocity[1], 0.0]))
+        body = mbs.AddObject(ObjectRigidBody2D(nodeNumber=node, mass=mp.holder_mass, inertia=mp.holder_inertia))
+        mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=body))
+        mbs.AddLoad(LoadMassProportional(markerNumber=mm, loadVector=[gravity[0], gravity[1], 0.0]))
+        m_car = mbs.AddMarker(MarkerBodyRigid(bodyNumber=carrier_body, localPosition=[hx, hy, 0.0]))
+        m_hol = mbs.AddMarker(MarkerBodyRigid(bodyNumber=body, localPosition=[hx - gx, hy - gy, 0.0]))
+        mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_car, m_hol]))
+        c_hol = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=node, coordinate=2))
+        spring = mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[c_car, c_hol], stiffness=k,
+                                                                     damping=damp))
+        h.holders.append(HolderHandle(int(node), int(body), int(spring), mp.holder_mass))
+        h.mounts[i] = CupMount(mt.name, mt.carrier, mp.holder_com_offset * mt.nx, mp.holder_com_offset * mt.ny,
+                               mt.nx, mt.ny, holder=i)

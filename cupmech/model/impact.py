@@ -48,7 +48,7 @@ import numpy as np
 from cupmech.model.airframe import add_airframe, gravity_in_surface_frame, outline_points
 from cupmech.model import cup as _cup
 from cupmech.model.cup import CupState, cup_constants
-from cupmech.model.gripper import add_gripper, gripper_sides, slider_com_geometry
+from cupmech.model.gripper import add_gripper, gripper_sides
 from cupmech.model._jit import njit
 from cupmech.model import pneumatics as _pn
 
@@ -246,6 +246,8 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvo
     rel = 0.0
     th0 = B[0, _cup.B_TH]
     for i in range(1, B.shape[0]):
+        if stops[i, 5] == 0.0:
+            continue
         r = abs(B[i, _cup.B_TH] - th0)
         if r > rel:
             rel = r
@@ -321,6 +323,9 @@ class ImpactModel:
             self.h = float(s.step_size)
         elif s.fidelity == "reduced":
             self.h = float(model.solver.reduced_step_size)
+            if grip.mount.compliant:
+                # the light holders on their hinges under the explicit contact loads
+                self.h = min(self.h, float(model.solver.mount_step_size))
         else:
             self.h = float(model.solver.full_step)
         self.cc = cup_constants(grip.cup, model, m_ref=quad.mass.system / 4.0)
@@ -359,7 +364,14 @@ class ImpactModel:
         # the pre-step's loads on every body (fx, fy, m at the COM), one object for all
         from cupmech.model._exu import add_generalized_forces
 
-        load_nodes = [self.air.node] + [gh.node for gh in self.grippers if gh.node >= 0]
+        # the fixed cups' holders on compliant mounts take their mass off the airframe
+        m_hold_air = sum(hd.mass for gh in self.grippers if gh.node < 0 for hd in gh.holders)
+        if m_hold_air > 0.0:
+            m_air -= m_hold_air
+            mbs.SetObjectParameter(self.air.body, "mass", m_air)
+        holder_nodes = [(hd.node, hd.mass) for gh in self.grippers for hd in gh.holders]
+        load_nodes = ([self.air.node] + [gh.node for gh in self.grippers if gh.node >= 0]
+                      + [nd for nd, _ in holder_nodes])
         self._load_obj = add_generalized_forces(mbs, load_nodes)
         self._F = np.zeros(3 * len(load_nodes))
         self._add_extras(mbs)
@@ -374,19 +386,26 @@ class ImpactModel:
                 b = _Body()
                 b.node, b.mass = gh.node, gh.mass
                 bodies.append(b)
+        #: sliders are rows 1 .. n_sliders of the body table, the cups' holders follow
+        self._n_sliders = len(bodies) - 1
+        for nd, m in holder_nodes:
+            b = _Body()
+            b.node, b.mass = nd, m
+            bodies.append(b)
         for b in bodies:
             b.i0 = int(mbs.GetNodeODE2Index(b.node))
             ref = mbs.GetNodeOutput(b.node, exu.OutputVariableType.Coordinates, exu.ConfigurationType.Reference)
             b.rx, b.ry, b.rth = float(ref[0]), float(ref[1]), float(ref[2])
         self.bodies = bodies
         # chute end stops applied by the pre-step kernel (model.solver.reduced_chute_stops):
-        # per body row (k, c, lower, upper, torque of the step), k = 0: none
-        self._stops = np.zeros((len(bodies), 5))
+        # per body row (k, c, lower, upper, torque of the step, slider flag), k = 0: none
+        self._stops = np.zeros((len(bodies), 6))
         ib = 1
         for gh in self.grippers:
             if gh.node >= 0:
                 if gh.stops is not None:
                     self._stops[ib, :4] = gh.stops
+                self._stops[ib, 5] = 1.0
                 ib += 1
         self.cups = []
         ib = 1
@@ -396,6 +415,8 @@ class ImpactModel:
         n_cups = sum(len(gh.mounts) for gh in self.grippers)
         # the state of all cups, one row each, shared by the step kernel and the CupState views
         self._S = np.zeros((n_cups, _cup.N_STATE))
+        ih = 1 + self._n_sliders
+        self._carrier = {}                   # holder body row -> its carrier's row
         for gh in self.grippers:
             carrier = 0
             if gh.node >= 0:
@@ -404,12 +425,16 @@ class ImpactModel:
             for mt in gh.mounts:
                 cu = _Cup()
                 cu.name, cu.body = mt.name, (0 if mt.carrier < 0 else carrier)
+                if mt.holder >= 0:
+                    self._carrier[ih + mt.holder] = cu.body
+                    cu.body = ih + mt.holder
                 cu.cx, cu.cy, cu.nx, cu.ny = mt.cx, mt.cy, mt.nx, mt.ny
                 cu.state = CupState(v0, row=self._S[len(self.cups)])
                 cu.state.s[_cup.S_CY] = 1.0
                 self.cups.append(cu)
+            ih += len(gh.holders)
         self.springs = [gh.spring for gh in self.grippers if gh.spring >= 0]
-        self._r_cm = slider_com_geometry(grip)[0] if grip.kind == "wheel" else 0.0
+        self._r_cm = next((gh.r_cm for gh in self.grippers if gh.node >= 0), 0.0)
         # chute friction: (body index, connector, mu_c r_c) of every slider with a frictional chute
         self._chutes = []
         ib = 1
@@ -682,9 +707,12 @@ class ImpactModel:
             for cu in self.cups:
                 for k in _CUP_HISTORY:
                     hst[f"{cu.name}:{k}"] = []
-            for i in range(1, len(self.bodies)):
+            for i in range(1, 1 + self._n_sliders):
                 for k in ("", ":pivot_torque", ":fx", ":fy"):
                     hst[f"slider{i}{k}"] = []
+            for cu in self.cups:
+                if cu.body > self._n_sliders:
+                    hst[f"{cu.name}:bend"] = []
         B = self._B
         a = B[0].tolist()
         hst["t"].append(t)
@@ -710,7 +738,11 @@ class ImpactModel:
             row = st.s
             for k, i in _CUP_HISTORY_ROW:
                 hst[f"{cu.name}:{k}"].append(float(row[i]))
-        for i in range(1, len(self.bodies)):
+        for cu in self.cups:
+            if cu.body > self._n_sliders:
+                # the holder's bend relative to its carrier (airframe, or the slider of its gripper)
+                hst[f"{cu.name}:bend"].append(B[cu.body, _cup.B_TH] - B[self._carrier[cu.body], _cup.B_TH])
+        for i in range(1, 1 + self._n_sliders):
             b = B[i].tolist()
             hst[f"slider{i}"].append(b[_cup.B_TH] - a[_cup.B_TH])
             hst[f"slider{i}:pivot_torque"].append(self.pivot_torque(i))

@@ -145,6 +145,8 @@ class FullImpactModel(ImpactModel):
         for gh in self.grippers:
             for mt in gh.mounts:
                 body = self.air.body if mt.carrier < 0 else gh.body
+                if mt.holder >= 0:
+                    body = gh.holders[mt.holder].body
                 self._mounts.append((body, mt))
         self.lips = [None] * len(self._mounts)
         self._vol_based = set()        # cups whose chamber was re-based to their new lips' volume

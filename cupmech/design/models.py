@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr
 __all__ = [
     "Q", "CupDimensions", "CupMaterials", "TriggerParams", "LipParams", "CupDesign",
     "WheelParams", "FixedParams", "MountParams", "GripperDesign", "QuadMass", "QuadGeometry", "QuadLimits",
-    "QuadrotorDesign", "PumpParams", "LineParams", "PneumaticsDesign", "SurfaceContact",
+    "QuadControl", "QuadrotorDesign", "PumpParams", "LineParams", "PneumaticsDesign", "SurfaceContact",
     "SurfaceDesign", "ModelContact", "ModelLip", "ModelLever", "ModelSolver", "ModelParams",
 ]
 
@@ -255,10 +255,28 @@ class QuadLimits(_Section):
     v_max: Q("m/s", ge=0, le=100)
 
 
+class QuadControl(_Section):
+    """The vehicle's behaviour during the impact (Sec. IV-B: after T it holds the surface's
+    attitude and is stalled once its height stops changing)."""
+
+    #: "attitude_hold" = the collective thrust of Eq. (16) and the attitude loop holding the
+    #: surface's attitude until the stall; "cut_at_perch" = constant thrust, no moment, cut at the
+    #: perch (impact-0.18.0 and before); geometry/quadrotor.toml
+    contact_thrust: Literal["attitude_hold", "cut_at_perch"] = "cut_at_perch"
+    #: with the attitude hold, when the vehicle is stalled: "at_rest" = once perched and at rest
+    #: for stall_period, "at_perch" = at the perch (geometry/quadrotor.toml)
+    stall: Literal["at_rest", "at_perch"] = "at_perch"
+    attitude_omega_n: Q("rad/s", gt=0, le=1000) = 25.0
+    attitude_zeta: Q("1", gt=0, le=10) = 1.0
+    motor_time_constant: Q("s", ge=0, le=1) = 0.03
+    stall_period: Q("s", gt=0, le=10) = 0.05
+
+
 class QuadrotorDesign(_Design):
     mass: QuadMass
     geometry: QuadGeometry
     limits: QuadLimits
+    control: QuadControl = QuadControl()
 
     @property
     def weight(self) -> float:

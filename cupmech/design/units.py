@@ -22,7 +22,7 @@ UNITS: dict[str, tuple[str, float]] = {
     "N*m": ("N*m", 1.0), "N*m/rad": ("N*m/rad", 1.0), "N*m*s/rad": ("N*m*s/rad", 1.0),
     "Pa": ("Pa", 1.0), "kPa": ("Pa", 1e3), "MPa": ("Pa", 1e6), "GPa": ("Pa", 1e9),
     "s": ("s", 1.0), "ms": ("s", 1e-3),
-    "m/s": ("m/s", 1.0), "m/s^2": ("m/s^2", 1.0),
+    "m/s": ("m/s", 1.0), "m/s^2": ("m/s^2", 1.0), "rad/s": ("rad/s", 1.0),
     "L/min": ("m^3/s", 1e-3 / 60.0), "m^3/s": ("m^3/s", 1.0),
     "K": ("K", 1.0),
     "Shore A": ("Shore A", 1.0),

@@ -8,7 +8,12 @@ line y = 0 and the quadrotor is on the y > 0 side. A body angle theta is the rot
 error phi_e of ``docs/ARCHITECTURE.md`` is the airframe angle in this frame.
 
 Gravity, global -Z, is ``g (-sin phi_s, -cos phi_s)`` in this frame. The thrust is the terminal
-thrust of Eq. (16): aligned with Z_q, F1 + F2 = m g, no moment (F1 = F2).
+thrust of Eq. (16): aligned with Z_q, collective F1 + F2 = m g. During the impact the vehicle
+holds the surface's attitude (Sec. IV-B: "at the end of the trajectories, the quadrotor is
+commanded to hold the attitude consistent with the surface"; :class:`AttitudeHold`, the flight
+simulation's attitude loop and mixer, :mod:`cupmech.planner.controller`) until it is stalled;
+``quadrotor.control.contact_thrust = "cut_at_perch"`` keeps F1 = F2 (no moment) and cuts the
+thrust at the perch instead.
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["AirframeHandle", "add_airframe", "gravity_in_surface_frame", "outline_points"]
+__all__ = ["AirframeHandle", "AttitudeHold", "add_airframe", "gravity_in_surface_frame", "outline_points"]
 
 
 def gravity_in_surface_frame(phi_s: float, g: float) -> tuple[float, float]:
@@ -80,3 +85,59 @@ def add_airframe(mbs, *, mass: float, inertia: float, position, angle: float, ve
     lth = mbs.AddLoad(LoadForceVector(markerNumber=mk, loadVector=[0.0, thrust, 0.0], bodyFixed=True))
     del exu
     return AirframeHandle(int(node), int(body), int(mk), int(lth), mass, inertia, thrust)
+
+
+class AttitudeHold:
+    """The rotor-pair lifts of a vehicle holding the surface's attitude on contact.
+
+    The commanded attitude is the surface's (airframe angle 0 in the surface frame), the
+    collective is the terminal thrust of Eq. (16) (``m g``, the middle of the lift range). The
+    attitude loop and the mixer are the flight simulation's
+    (:class:`cupmech.planner.controller.AttitudeLoop`,
+    :func:`~cupmech.planner.controller.mix_and_saturate`: lifts in [0, F_max] with attitude
+    priority), the lifts follow their commands through the first-order motor lag (exact over a
+    step, as :func:`cupmech.planner.closedloop.plant_step`). :meth:`stall` stops the motors.
+
+    Parameters
+    ----------
+    quad : QuadrotorDesign
+        ``mass`` (system mass, inertia J), ``geometry.d_s``, ``limits.F_max``, ``control``.
+    """
+
+    def __init__(self, quad):
+        from cupmech.planner.controller import AttitudeLoop, mix_and_saturate
+
+        self._mix = mix_and_saturate
+        ctl = quad.control
+        self.loop = AttitudeLoop(omega_n=ctl.attitude_omega_n, zeta=ctl.attitude_zeta,
+                                 tau_motor=ctl.motor_time_constant)
+        self.collective = quad.mass.system * quad.mass.gravity
+        self.f_max = quad.limits.F_max
+        self.d_s = quad.geometry.d_s
+        self.J = quad.mass.inertia_J
+        #: rotor-pair lifts [N] (front +Y_q, rear -Y_q); at impact the terminal state, F1 = F2
+        self.F1 = self.F2 = 0.5 * self.collective
+        self.running = True
+        self._dt = self._a = -1.0          # the lag factor of the last step (cached)
+
+    def step(self, phi: float, omega: float, dt: float) -> tuple[float, float]:
+        """Advance the lifts by ``dt`` [s] from the airframe angle ``phi`` [rad] (surface frame)
+        and rate ``omega`` [rad/s]; return the collective lift [N] along Z_q and the roll moment
+        ``d_s (F1 - F2)`` [N m]."""
+        if self.running:
+            alpha = self.loop.angular_acceleration_command(0.0, phi, omega)
+            F1c, F2c = self._mix(self.collective, alpha * self.J / self.d_s, self.f_max)
+        else:
+            F1c = F2c = 0.0
+        tau = self.loop.tau_motor
+        if dt != self._dt:
+            self._dt, self._a = dt, (1.0 if tau <= 0.0 else 1.0 - math.exp(-dt / tau))
+        a = self._a
+        self.F1 += (F1c - self.F1) * a
+        self.F2 += (F2c - self.F2) * a
+        return self.F1 + self.F2, self.d_s * (self.F1 - self.F2)
+
+    def stall(self) -> None:
+        """Stop the motors (Sec. IV-B: "the quadrotor is stalled if its height doesn't change
+        for a period"); the lifts decay with the motor lag."""
+        self.running = False

@@ -45,7 +45,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from cupmech.model.airframe import add_airframe, gravity_in_surface_frame, outline_points
+from cupmech.model.airframe import AttitudeHold, add_airframe, gravity_in_surface_frame, outline_points
 from cupmech.model import cup as _cup
 from cupmech.model.cup import CupState, cup_constants
 from cupmech.model.gripper import add_gripper, gripper_sides
@@ -134,6 +134,7 @@ class ImpactRecord:
     t_perch: float | None = None
     t_collision: float | None = None
     t_lean: float | None = None
+    t_stall: float | None = None
     separated: bool = False
     never_contacted: bool = False
     held: bool = False
@@ -340,6 +341,11 @@ class ImpactModel:
         self.m_sys = m_sys
         self.weight = m_sys * g
         thrust = m_sys * g  # Eq. (16): F1 + F2 = m g, aligned with Z_q
+        # the vehicle holding the surface's attitude (its lifts enter the pre-step loads) or the
+        # constant thrust load cut at the perch (quadrotor.control.contact_thrust)
+        self._hold = AttitudeHold(quad) if quad.control.contact_thrust == "attitude_hold" else None
+        if self._hold is not None:
+            thrust = 0.0
 
         # initial placement: angle phi_e, lowest point STANDOFF above the surface
         ang = s.phi_e
@@ -579,11 +585,28 @@ class ImpactModel:
             return False
         self._rebase = False
         self._pneumatics_done(dt)
+        if self._hold is not None:
+            self._vehicle_loads(dt)
         mbs.SetObjectParameter(self._load_obj, "forceVector", self._F)
         B = self._B
         for ib, conn, arm in self._chutes:
             mbs.SetObjectParameter(conn, "dynamicFrictionForce", arm * math.hypot(B[ib, _cup.B_FX], B[ib, _cup.B_FY]))
         return self._bookkeeping(mbs, t)
+
+    def _vehicle_loads(self, dt: float):
+        """The rotor lifts of the attitude-holding vehicle (:class:`AttitudeHold`), advanced by
+        ``dt`` [s] (the pneumatics' clock: 0 for a step the solver retries), on the airframe's
+        row of the pre-step loads: the collective along Z_q at the predicted angle, as the
+        contact loads, and the roll moment; the loop reads the angle at the start of the step."""
+        a = self._B[0]
+        f, m = self._hold.step(a[_cup.B_TH] - self._prm[_cup.P_LAG] * a[_cup.B_OM], a[_cup.B_OM], dt)
+        fx, fy = -a[_cup.B_S] * f, a[_cup.B_C] * f
+        a[_cup.B_FX] += fx
+        a[_cup.B_FY] += fy
+        a[_cup.B_M] += m
+        self._F[0] += fx
+        self._F[1] += fy
+        self._F[2] += m
 
     def _apply_loads(self, mbs):
         """Hand the bodies' loads (``fx, fy, m`` of every row of ``_B``, the chute end stops'
@@ -648,7 +671,11 @@ class ImpactModel:
         if rec.t_perch is None and ok:
             rec.t_perch = t
             rec.perch_cup = ",".join(sealed_names)
-            mbs.SetLoadParameter(self.air.load_thrust, "loadVector", [0.0, 0.0, 0.0])
+            if self._hold is None:
+                mbs.SetLoadParameter(self.air.load_thrust, "loadVector", [0.0, 0.0, 0.0])
+            elif self.s.quad.control.stall == "at_perch":
+                self._hold.stall()
+                rec.t_stall = t
         speed = math.hypot(vx, vy)
         rec.final_adhesion = adhesion
         rec.final_speed = speed
@@ -670,7 +697,13 @@ class ImpactModel:
             elif self._t_unsealed is None:
                 self._t_unsealed = t
             if t - rec.t_perch >= solver.hold_time:
-                if self._t_rest is not None and t - self._t_rest >= solver.hold_time:
+                if self._stall_due(t):
+                    # at rest on its cups with the motors running: the height does not change,
+                    # the vehicle is stalled, and the perch must then come to rest again
+                    self._hold.stall()
+                    rec.t_stall = t
+                    self._t_rest = t
+                elif self._t_rest is not None and t - self._t_rest >= solver.hold_time:
                     rec.held = True
                     return False
                 if not sealed_names and (solver.seal_loss_end == "after_hold"
@@ -686,6 +719,13 @@ class ImpactModel:
             rec.never_contacted = True
             return False
         return True
+
+    def _stall_due(self, t: float) -> bool:
+        """Whether the attitude-holding vehicle is stalled now: its motors run and it has been
+        at rest on its cups (its height unchanged) for ``quadrotor.control.stall_period``."""
+        hold = self._hold
+        return (hold is not None and hold.running and self._t_rest is not None
+                and t - self._t_rest >= self.s.quad.control.stall_period)
 
     def pivot_torque(self, i: int) -> float:
         """Moment [N m] of the contact and suction loads on slider body ``i`` (``bodies[i]``,

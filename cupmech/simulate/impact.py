@@ -54,6 +54,8 @@ class ImpactResult:
     step_size_s: float
     detail: str = ""
     lean_time_s: float | None = None
+    #: with the attitude hold (quadrotor.control.contact_thrust): when the vehicle was stalled
+    stall_time_s: float | None = None
     history: dict | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
@@ -231,7 +233,7 @@ def simulate_impact(gripper="md_gripper.toml", *, phi_s, surface_speed=0.0, dv_y
         model_version=MODEL_VERSION, fidelity=fidelity,
         phi_s=phi_s, surface_speed=surface_speed, dv_ys=dv_ys, dv_zs=dv_zs, phi_e=phi_e,
         sim_time_s=float(rec.t_end), steps=int(rec.steps), step_size_s=float(m.h),
-        detail=rec.diverged_reason, lean_time_s=since(rec.t_lean),
+        detail=rec.diverged_reason, lean_time_s=since(rec.t_lean), stall_time_s=since(rec.t_stall),
         history=rec.history if record else None,
     )
     for k in ("peak_normal_force_N", "min_pressure_Pa", "slider_angle_max_deg"):

@@ -1,7 +1,7 @@
 """The vehicle during the impact: the attitude hold of Sec. IV-B and how a perch ends.
 
 * ``test_closed_form_*``: :class:`cupmech.model.airframe.AttitudeHold` against the cascade
-  loop, the mixer's limits and the motor lag;
+  loop, the mixer's limits and the motor lag; the end-of-run rule of the classifier;
 * ``test_design_*``: the impact model flies the flight simulation's vehicle;
 * ``test_validation_*`` (slow): reduced against full with the attitude hold.
 """
@@ -14,7 +14,9 @@ import pytest
 
 import cupmech
 from cupmech.model.airframe import AttitudeHold
+from cupmech.model.impact import ImpactRecord
 from cupmech.simulate import simulate_impact
+from cupmech.simulate.outcome import classify
 
 
 def _quad(**control):
@@ -71,10 +73,27 @@ def test_closed_form_motor_lag_and_stall():
     assert f == pytest.approx(f0 * math.exp(-0.02 / tau), rel=1e-12)
 
 
+@pytest.mark.parametrize("final_rest, expect", [(True, ("success", "held")), (False, ("v_failure", "peel"))])
+def test_closed_form_a_perch_still_moving_at_the_end_is_not_held(final_rest, expect):
+    """Perched and attached when the dynamic phase ends: held with only a slow residual
+    motion left, torn along (peel) when still carried along the surface faster than the rest
+    speed (the vehicle sliding down on one cup with its motors running)."""
+    rec = ImpactRecord(t_contact=0.001, t_activation=0.004, t_seal=0.003, t_perch=0.01,
+                       ever_sealed=["rear/mid"], final_adhesion=30.0, final_rest=final_rest)
+    assert classify(rec) == expect
+
+
+def test_default_vehicle_is_stalled_at_the_perch():
+    """The design's vehicle holds its attitude and is stalled at the perch (the nominal 70 deg
+    MD-Gripper impact: held, stall time = perch time)."""
+    r = simulate_impact("md_gripper.toml", phi_s=math.radians(70.0), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0)
+    assert (r.outcome, r.mode) == ("success", "held")
+    assert r.stall_time_s == r.perch_time_s
+
+
 def test_attitude_hold_stalls_the_resting_perch():
-    """MD-Gripper, the nominal 70 deg impact with the attitude hold and the stall once at rest:
-    perched, at rest with the motors running, stalled, at rest again: held, the stall after
-    the perch."""
+    """MD-Gripper, the nominal 70 deg impact with the stall once at rest: perched, at rest with
+    the motors running, stalled, at rest again: held, the stall after the perch."""
     r = simulate_impact("md_gripper.toml", phi_s=math.radians(70.0), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0,
                         quadrotor=_quad(contact_thrust="attitude_hold", stall="at_rest"))
     assert (r.outcome, r.mode) == ("success", "held")
@@ -84,9 +103,9 @@ def test_attitude_hold_stalls_the_resting_perch():
 @pytest.mark.slow
 @pytest.mark.parametrize("phi_e_deg", [-20.0, 10.0])
 def test_validation_attitude_hold_reduced_against_full(phi_e_deg):
-    """With the attitude hold and the stall once at rest the reduced model gives the full
-    model's outcome (at -20 deg held, at +10 deg perched on one rear cup that slides down under
-    the collective)."""
+    """With the attitude hold the reduced model gives the full model's outcome: held at -20 deg,
+    at +10 deg the perch on one rear cup slides down under the collective and is torn along
+    (both: v_failure / peel)."""
     quad = _quad(contact_thrust="attitude_hold", stall="at_rest")
     out = [simulate_impact("md_gripper.toml", phi_s=math.radians(70.0), dv_ys=0.3, dv_zs=-0.5,
                            phi_e=math.radians(phi_e_deg), fidelity=fid, quadrotor=quad,

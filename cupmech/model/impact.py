@@ -147,6 +147,8 @@ class ImpactRecord:
     seal_losses: list = field(default_factory=list)
     final_adhesion: float = 0.0
     final_speed: float = 0.0
+    #: the airframe slower than ``model.solver.rest_speed`` at the last step
+    final_rest: bool = False
     build_time: float = 0.0
     solve_time: float = 0.0
     history: dict | None = None
@@ -679,6 +681,7 @@ class ImpactModel:
         speed = math.hypot(vx, vy)
         rec.final_adhesion = adhesion
         rec.final_speed = speed
+        rec.final_rest = speed < self.s.model.solver.rest_speed
         rec.sealed_cups_end = sealed_names
         solver = self.s.model.solver
         # at rest on the cups: a sealed cup below ambient and the airframe slower than

@@ -11,12 +11,14 @@ mechanics did, recorded in :class:`cupmech.model.impact.ImpactRecord`:
     while it hangs on its cups; that is no failure by itself (the paper's success is "attached
     over 2 s"), the run goes on and the seal decides.
 ``success`` / ``held``
-    a cup sealed and its simulated vacuum passed the Sec. IV-D load check (the perch: the thrust
-    is cut), and then the system came to rest on its cups: a sealed cup below ambient pressure
-    and the airframe's centre of mass slower than ``model.solver.rest_speed``, continuously for
+    a cup sealed and its simulated vacuum passed the Sec. IV-D load check (the perch), and then
+    the system came to rest on its cups: a sealed cup below ambient pressure and the airframe's
+    centre of mass slower than ``model.solver.rest_speed``, continuously for
     ``model.solver.hold_time`` (the paper's success is "attached over 2 s"; at rest, attached,
-    the simulated forces balance, so nothing is left to change). A run that reaches
-    ``model.solver.end_time`` perched and still attached but moving counts as held too.
+    the simulated forces balance, so nothing is left to change); with the vehicle holding its
+    attitude (``quadrotor.control.contact_thrust``) it is stalled once at rest and must then come
+    to rest again. A run that reaches ``model.solver.end_time`` perched, still attached and
+    slower than the rest speed counts as held too; one still moving faster is ``peel``.
 ``a_failure`` / ``no_seal``
     the cups touched the surface but no cup ever had both lip edges on it: the angle could not
     be accommodated.
@@ -47,9 +49,11 @@ def classify(rec) -> tuple[str, str]:
     if rec.held:
         return "success", "held"
     if rec.t_perch is not None and rec.final_adhesion > 0.0:
-        # perched and still attached (a sealed cup below ambient) when the dynamic phase ended
-        # (slow residual motion)
-        return "success", "held"
+        # perched and still attached (a sealed cup below ambient) when the dynamic phase ended:
+        # held if only a slow residual motion is left; a perch still carried along the surface
+        # faster than the rest speed (e.g. sliding down on one cup with the motors running) is
+        # torn along by its momentum
+        return ("success", "held") if rec.final_rest else ("v_failure", "peel")
     if rec.t_contact is None or rec.never_contacted:
         return "v_failure", "no_activation"
     if not rec.ever_sealed:

@@ -92,10 +92,20 @@ def test_verification_at_the_reference_fidelity_keeps_the_better_point(tmp_path)
     assert raw["parameters"]["md_gripper:wheel.alpha_w"]["value"] == pytest.approx(math.radians(30.0))
 
 
-def test_shipped_calibration_spec_is_valid():
+def test_shipped_calibration_targets_only_the_md_campaign_window():
+    """The fit sees the MD-Gripper's pooled window alone (the paper's (-19.5, 31.6) deg read in
+    cupmech's sign), never a Conv-Cups number or a rate; its parameters start inside their bounds."""
+    from cupmech.design.units import UNITS
+    from cupmech.study.calibrate import _paper_value
+    from cupmech.study.calibrate_campaign import perch_parameter_value
+
     s = load_calibration_spec(HERE.parent / "studies" / "calibration.toml")
-    assert {t.name for t in s.targets} == {"md_window_lower", "md_window_upper"}
-    assert all(p.lower < p.upper for p in s.parameters)
+    assert {t.kind for t in s.targets} == {"campaign_window_lower", "campaign_window_upper"}
+    assert {t.gripper for t in s.targets} == {"MD"}
+    assert sorted(_paper_value(t) for t in s.targets) == [-31.6, 19.5]
+    for p in s.parameters:
+        f = UNITS[p.unit][1]
+        assert p.lower * f <= perch_parameter_value(p.key) <= p.upper * f
 
 
 @pytest.mark.parametrize("old, new, expect", [
@@ -124,3 +134,23 @@ def test_target_in_the_paper_sign_is_converted(tmp_path):
     assert _paper_value(t) == -31.6
     p.write_text(SPEC)
     assert _paper_value(load_calibration_spec(p).targets[0]) == -19.5  # as printed without convert
+
+
+def test_a_calibration_of_another_model_version_is_refused(tmp_path, monkeypatch, capsys):
+    """A fit is only valid for the model it was made with: a file recording another version is
+    refused with one line that names the command refitting it (CLI: exit code 2)."""
+    from cupmech.design import load_gripper
+    from cupmech.errors import CupmechInputError
+
+    cal = tmp_path / "calibration.toml"
+    cal.write_text('simulator = "cupmech.simulate:simulate_impact"\nmodel_version = "impact-0.0.1"\n'
+                   '[parameters]\n"md_gripper:wheel.spring_stiffness" = { value = 120.0 }\n')
+    monkeypatch.setenv("CUPMECH_CALIBRATION", str(cal))
+    with pytest.raises(CupmechInputError, match=r"impact-0\.0\.1.*cupmech calibrate studies/calibration\.toml"):
+        load_gripper()
+    assert main(["design", "show", "md_gripper.toml"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "refit with" in err[0]
+    # a file without fitted values for the design is not consulted
+    cal.write_text('model_version = "impact-0.0.1"\n[parameters]\n')
+    assert load_gripper().wheel.spring_stiffness == pytest.approx(150.0)

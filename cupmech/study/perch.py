@@ -23,9 +23,14 @@ Study file (``studies/perch_*.toml``)
     description = "..."
     seed = 20240                          # integer in [0, 2**32 - 1]
     fidelity = "reduced"                  # impact model fidelity: "reduced" | "full"
-    l_zs = "calibrated"                   # planner offset: "paper" (the configuration's l_zs) or
-                                          # "calibrated" (calibrate_l_zs on the undisturbed flight)
+    l_zs = "calibrated"                   # planner offset: "paper" (the configuration's l_zs),
+                                          # "calibrated" (calibrate_l_zs on the undisturbed flight) or
+                                          # "pre_experiment" (then lowered until disturbed flights reach)
     l_zs_margin = { value = 0, unit = "mm" }  # optional: subtracted from the calibrated l_zs
+    pre_experiment = { flights = 20, reach = 0.95 }  # with l_zs = "pre_experiment"
+    calibration_targets = ["window:MD"]   # optional: campaign numbers fitted elsewhere; marks their report
+                                          # rows "calibrated" (window:MD, window:Conv, nu_s_spread,
+                                          # rate:<configuration key>); not part of the fingerprint
     # optional: quadrotor / pneumatics / surface / model = "<design file>" (default geometry/)
     # optional: impact = "module:function" (default cupmech.simulate:simulate_impact)
 
@@ -63,8 +68,14 @@ velocity ``start_vy``, ``start_vz`` [m/s], surface start offsets ``surface_y``,
 ``surface_accel`` (acceleration to the top speed; not declared = constant speed) [m/s^2],
 ``surface_t_start`` (offset of the start of that acceleration) [s], ``mass_scale``,
 ``thrust_scale``, ``lift_scale`` (true / planner's mass, lift, lift bound) [-], ``motor_lag``
-(rotor lift time constant) [s]. The observation noise of the surface position is the flight
-setting ``surface_noise`` (its random stream is seeded per trial).
+(rotor lift time constant) [s]; the real vehicle's departures from the planner's model
+(:mod:`cupmech.planner.vehicle`): ``state_latency``, ``command_latency`` [s],
+``attitude_omega_n`` [rad/s], ``attitude_zeta`` [-], ``attitude_rate_max`` [rad/s] (the
+autopilot's own attitude loop), ``roll_bias`` [rad], ``gust_torque`` [N m] (standard deviation
+of the rotor-flow roll torque; its correlation time is the flight setting ``gust_time``). The
+observation noise of the surface position is the flight setting ``surface_noise``; the flight
+setting ``ground_effect = true`` scales each rotor pair's lift near the surface (both random
+streams are seeded per trial).
 
 Seeds and determinism
 ---------------------
@@ -74,13 +85,20 @@ numbers, so the MD-Gripper / Conv-Cups comparison at 70° is paired) and adding 
 does not change the others. A trial's result depends only on its task, so the results are the
 same for any worker count, scheduler or completion order.
 
+``run_perch_study(..., trials_scale=K)`` (``--trials-scale K``) runs trials ``0 … K·n − 1`` of a
+configuration of ``n`` trials; trial *i* does not depend on K, and K is not part of the
+fingerprint, so runs with different K share ``DIR`` and reuse each other's trials.
+
 Outputs (``DIR``)
 -----------------
 ``trials.parquet`` (one row per trial: disturbances, flight status, terminal state and errors,
 impact outcome / mode / metrics), ``summary.json`` (per configuration the model's success rate
 with its Wilson 95 % interval beside the paper's, and their difference with Newcombe's
-interval), ``report.md``, ``nominal.json`` (undisturbed flights, calibrated l_zs), and the
-resumable store ``study.json`` + ``points.d/`` (:class:`cupmech.study.store.PointStore`).
+interval; the paper's analysis of the flights, :mod:`cupmech.study.campaign`, in ``campaign``;
+schema: ``docs/summary_schema.md``), ``report.md``, ``plots/campaign_phi_e.*`` and
+``plots/campaign_impact_velocities.*`` (Figs. ``angleerrorsdistri``,
+``collisionveldistribution_horizon``), ``nominal.json`` (undisturbed flights, calibrated l_zs),
+and the resumable store ``study.json`` + ``points.d/`` (:class:`cupmech.study.store.PointStore`).
 """
 
 from __future__ import annotations
@@ -106,14 +124,14 @@ __all__ = [
     "TARGETS", "MOTIONS", "FLIGHT_VERSION", "MODEL_VERSION", "DEFAULT_IMPACT",
     "Disturbance", "Configuration", "PerchStudy", "PerchTrial", "PerchRun",
     "load_perch_study", "parse_perch_study", "stream_seed", "draw_disturbances", "nominal_draws",
-    "make_trials", "fly", "simulate_trial", "perch_trial", "nominal_flight", "calibrated_l_zs", "l_zs_offsets",
+    "make_trials", "check_trials_scale", "MAX_TRIALS_SCALE", "fly", "simulate_trial", "perch_trial", "nominal_flight", "calibrated_l_zs", "l_zs_offsets",
     "trial_model_version",
     "wilson_interval", "newcombe_interval", "mcnemar_exact", "aggregate", "paired_comparisons", "summarize", "write_report",
     "run_perch_study",
 ]
 
 #: version of the perch-trial composition (flight -> impact); bump when a change alters results
-FLIGHT_VERSION = "perch-0.1.0"
+FLIGHT_VERSION = "perch-0.2.0"
 DEFAULT_IMPACT = "cupmech.simulate:simulate_impact"
 MOTIONS = ("static", "forward", "backward")
 
@@ -132,12 +150,36 @@ TARGETS: dict[str, tuple[str, float, float, str]] = {
     "thrust_scale": ("1", 0.5, 2.0, "true lift / commanded lift"),
     "lift_scale": ("1", 0.5, 2.0, "true lift bound F_max / planner's"),
     "motor_lag": ("s", 0.0, 0.2, "rotor-lift time constant of the attitude loop"),
+    "state_latency": ("s", 0.0, 0.5, "age of the motion-capture states the ground station computes with"),
+    "command_latency": ("s", 0.0, 0.5, "delay from the station's command to its action on the vehicle"),
+    "attitude_omega_n": ("rad/s", 1.0, 200.0, "natural frequency of the autopilot's attitude loop"),
+    "attitude_zeta": ("1", 0.1, 5.0, "damping ratio of the autopilot's attitude loop"),
+    "attitude_rate_max": ("rad/s", 0.5, 100.0, "the autopilot's roll-rate limit"),
+    "roll_bias": ("rad", -0.3, 0.3, "offset of the autopilot's attitude estimate (it holds phi_c - bias)"),
+    "gust_torque": ("N*m", 0.0, 1.0, "standard deviation of the random roll torque of the rotor flow"),
 }
 #: targets that only act on moving surfaces (ignored, and reported as such, on static ones)
 _MOVING_ONLY = {"surface_speed", "surface_accel", "surface_t_start"}
 _NAME_RE = re.compile(r"^[A-Za-z0-9_.\-]+$")
 _PAPER_RE = re.compile(r"^\s*(III|IV|V)\s*:\s*(\d+(?:\.\d*)?)\s*:\s*(MD|Conv)\s*$", re.IGNORECASE)
-_SRC_PREFIX = ("assumed", "derived", "literature", "text", "table", "datasheet", "data")
+_SRC_PREFIX = ("assumed", "derived", "literature", "text", "table", "datasheet", "data", "calibration")
+
+
+#: largest accepted ``--trials-scale``
+MAX_TRIALS_SCALE = 1000
+
+
+def check_trials_scale(k) -> int:
+    """``k`` as an int if it is an integer in [1, :data:`MAX_TRIALS_SCALE`].
+
+    Raises
+    ------
+    CupmechInputError
+        One line naming ``--trials-scale`` and the allowed range.
+    """
+    if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_TRIALS_SCALE:
+        raise CupmechInputError(f"--trials-scale: must be an integer in [1, {MAX_TRIALS_SCALE}], got {k!r}")
+    return k
 
 
 def _source_tree_hash() -> str:
@@ -293,6 +335,8 @@ class _FlightIn(_Strict):
     surface_noise: _QuantityIn | None = None
     force_margin: _QuantityIn | None = None
     t_max: _QuantityIn | None = None
+    gust_time: _QuantityIn | None = None
+    ground_effect: bool = False
 
     _b = field_validator("control_rate_hz", mode="before")(_no_bool)
 
@@ -306,6 +350,13 @@ class _GeometryIn(_Strict):
     surface_y: _QuantityIn
     surface_z: _QuantityIn
     t_start: _QuantityIn | None = None
+
+
+class _PreIn(_Strict):
+    flights: int = Field(default=20, ge=1, le=1000)
+    reach: float = Field(default=0.95, gt=0.0, le=1.0)
+
+    _b = field_validator("flights", "reach", mode="before")(_no_bool)
 
 
 class _ConfigIn(_Strict):
@@ -328,8 +379,9 @@ class _PerchFile(_Strict):
     description: str = ""
     seed: int = Field(ge=0, le=2**32 - 1)
     fidelity: Literal["reduced", "full"] = "reduced"
-    l_zs: Literal["paper", "calibrated"] = "calibrated"
+    l_zs: Literal["paper", "calibrated", "pre_experiment"] = "calibrated"
     l_zs_margin: _QuantityIn | None = None
+    pre_experiment: _PreIn | None = None
     impact: str | None = None
     quadrotor: str | None = None
     pneumatics: str | None = None
@@ -488,6 +540,9 @@ class PerchStudy:
     configurations: tuple
     input_files: tuple = field(default=())
     l_zs_margin: float = 0.0
+    calibration_targets: tuple = ()
+    vehicle: dict = field(default_factory=dict)
+    pre_experiment: dict = field(default_factory=dict)
 
     def definition(self) -> dict:
         """Everything that determines the results (JSON-safe, SI), for the fingerprint."""
@@ -495,7 +550,8 @@ class PerchStudy:
             "seed": self.seed, "fidelity": self.fidelity, "l_zs_mode": self.l_zs_mode,
             "l_zs_margin": self.l_zs_margin, "impact": self.impact,
             "aux_files": {k: (Path(v).name if v else None) for k, v in self.aux_files.items()},
-            "flight": self.flight, "start": list(self.start), "geometry": self.geometry,
+            "flight": self.flight, "vehicle": self.vehicle, "pre_experiment": self.pre_experiment,
+            "start": list(self.start), "geometry": self.geometry,
             "disturbances": {d.name: [d.dist, d.params, d.applies_to] for d in self.disturbances},
             "configurations": [{**c.to_dict(), "gripper_file": Path(c.gripper).name} for c in self.configurations],
         }
@@ -597,8 +653,12 @@ def _disturbance(name: str, d: _DistIn, where: str) -> Disturbance:
     return Disturbance(name, d.dist, p, d.unit, f, d.source.strip(), d.applies_to)
 
 
-def parse_perch_study(raw: dict, path: str | Path = "<study>") -> PerchStudy:
+def parse_perch_study(raw: dict, path: str | Path = "<study>", calibrated: bool = True) -> PerchStudy:
     """Validate and resolve a perch study from its parsed TOML ``raw`` (see the module docstring).
+
+    With ``calibrated``, disturbance parameters fitted by ``cupmech calibrate`` (keys
+    ``"<study stem>:disturbances.<target>.<param>"`` of ``data/calibration.toml``, SI) replace the
+    file's values.
 
     Raises
     ------
@@ -610,6 +670,8 @@ def parse_perch_study(raw: dict, path: str | Path = "<study>") -> PerchStudy:
 
     path = Path(path)
     where = str(path)
+    raw = dict(raw)
+    targets_raw = raw.pop("calibration_targets", None)  # marks report rows only; not part of the fingerprint
     try:
         sf = _PerchFile.model_validate(raw)
     except ValidationError as exc:
@@ -631,6 +693,9 @@ def parse_perch_study(raw: dict, path: str | Path = "<study>") -> PerchStudy:
         q = getattr(fl, k)
         if q is not None:
             flight[k] = _q(q, si, lo, hi, f"{where}: flight.{k}")
+    vehicle = {"ground_effect": bool(fl.ground_effect)}
+    if fl.gust_time is not None:
+        vehicle["gust_time"] = _q(fl.gust_time, "s", 1e-4, 10.0, f"{where}: flight.gust_time")
     try:
         from cupmech.planner import ClosedLoopConfig
 
@@ -649,6 +714,8 @@ def parse_perch_study(raw: dict, path: str | Path = "<study>") -> PerchStudy:
                             "t_start": _q(g.t_start, "s", -100.0, 100.0, f"{w}.t_start") if g.t_start else 0.0}
 
     dists = tuple(_disturbance(k, d, f"{where}: disturbances.{k}") for k, d in sorted(sf.disturbances.items()))
+    if calibrated:
+        dists = _calibrated_disturbances(dists, path, where)
 
     rows = None
     configs: list[Configuration] = []
@@ -746,15 +813,50 @@ def parse_perch_study(raw: dict, path: str | Path = "<study>") -> PerchStudy:
     if impact.rpartition(":")[0].endswith(".py"):
         inputs.add(impact.rpartition(":")[0])
     margin = 0.0
+    if sf.pre_experiment is not None and sf.l_zs != "pre_experiment":
+        raise CupmechInputError(f"{where}: pre_experiment: only with l_zs = \"pre_experiment\"")
+    pre = dict(sf.pre_experiment or _PreIn()) if sf.l_zs == "pre_experiment" else {}
     if sf.l_zs_margin is not None:
-        if sf.l_zs != "calibrated":
-            raise CupmechInputError(f"{where}: l_zs_margin: only with l_zs = \"calibrated\"")
+        if sf.l_zs not in ("calibrated", "pre_experiment"):
+            raise CupmechInputError(f"{where}: l_zs_margin: only with l_zs = \"calibrated\" or \"pre_experiment\"")
         margin = _q(sf.l_zs_margin, "m", 0.0, 0.5, f"{where}: l_zs_margin")
+    from cupmech.study.campaign import parse_calibration_targets
+
+    targets = parse_calibration_targets(targets_raw, keys, where)
     return PerchStudy(sf.name, sf.description, str(path), sf.seed, sf.fidelity, sf.l_zs, impact, aux_given,
-                      flight, start, geometry, dists, tuple(configs), tuple(sorted(inputs)), margin)
+                      flight, start, geometry, dists, tuple(configs), tuple(sorted(inputs)), margin, targets,
+                      vehicle, pre)
 
 
-def load_perch_study(path: str | Path) -> PerchStudy:
+def _calibrated_disturbances(dists: tuple, path: Path, where: str) -> tuple:
+    """The disturbances with the calibration file's fitted parameters for this study applied."""
+    from dataclasses import replace
+
+    from cupmech.design import calibration_overrides
+
+    fitted = calibration_overrides(Path(path).stem)
+    if not fitted:
+        return dists
+    by_name = {d.name: d for d in dists}
+    for field_, value in fitted.items():
+        parts = field_.split(".")
+        if len(parts) != 3 or parts[0] != "disturbances" or parts[1] not in by_name or parts[2] not in by_name[parts[1]].params:
+            raise CupmechInputError(f"data/calibration.toml: {Path(path).stem}:{field_}: no such disturbance "
+                                    f"parameter in {where}")
+        d = by_name[parts[1]]
+        _, lo, hi, _ = TARGETS[d.name]
+        if not lo - 1e-12 <= value <= hi + 1e-12:
+            raise CupmechInputError(f"data/calibration.toml: {Path(path).stem}:{field_} = {value:g} is outside "
+                                    f"[{lo:g}, {hi:g}] {TARGETS[d.name][0]}")
+        p = {**d.params, parts[2]: float(value)}
+        if d.dist == "uniform" and not p["low"] < p["high"] or d.dist == "normal" and not p["std"] > 0:
+            raise CupmechInputError(f"data/calibration.toml: {Path(path).stem}:{field_} = {value:g} leaves "
+                                    f"disturbances.{d.name} without a valid {d.dist} distribution")
+        by_name[d.name] = replace(d, params=p, source=f"{d.source} [{parts[2]} fitted: data/calibration.toml]")
+    return tuple(by_name[d.name] for d in dists)
+
+
+def load_perch_study(path: str | Path, calibrated: bool = True) -> PerchStudy:
     """Read, validate and resolve a perch study file (a bare name is looked up in ``studies/``).
 
     Raises
@@ -780,7 +882,7 @@ def load_perch_study(path: str | Path) -> PerchStudy:
         raise CupmechInputError(f"{p}: invalid TOML: {exc}") from None
     except OSError as exc:
         raise CupmechInputError(f"{p}: cannot read the study file ({exc})") from None
-    return parse_perch_study(raw, p)
+    return parse_perch_study(raw, p, calibrated=calibrated)
 
 
 # ============================================================================ trials
@@ -836,6 +938,10 @@ class PerchTrial:
         quadrotor / pneumatics / surface / model design files (None = default).
     model_version : str
         :func:`trial_model_version`, fixed by the parent process (workers do not recompute it).
+    vehicle : dict
+        Flight-error settings of the study (``ground_effect``, ``gust_time``).
+    error_seed : int
+        Seed of the random roll torque.
     """
 
     config: dict
@@ -850,6 +956,8 @@ class PerchTrial:
     impact: str
     aux_files: dict
     model_version: str = ""
+    vehicle: dict = field(default_factory=dict)
+    error_seed: int = 0
 
     def __str__(self) -> str:  # used in the runner's error messages
         return f"{self.config['key']}#trial{self.index}"
@@ -862,21 +970,27 @@ def _trial(study: PerchStudy, config: Configuration, index: int, draws: dict, l_
     return PerchTrial({**config.to_dict(), "gripper_path": config.gripper}, int(index), dict(draws), float(l_zs), flight,
                       tuple(study.start), dict(study.geometry[config.motion]),
                       stream_seed(study.seed, index, "surface_noise"), study.fidelity, study.impact,
-                      dict(study.aux_files), trial_model_version(study.impact))
+                      dict(study.aux_files), trial_model_version(study.impact), dict(study.vehicle),
+                      stream_seed(study.seed, index, "flight_errors"))
 
 
-def make_trials(study: PerchStudy, l_zs: dict | None = None) -> list[PerchTrial]:
+def make_trials(study: PerchStudy, l_zs: dict | None = None, trials_scale: int = 1) -> list[PerchTrial]:
     """All trials of the study, in order (configuration, trial index).
 
     Parameters
     ----------
     l_zs : dict, optional
         ``{configuration key: l_zs [m]}`` (default: each configuration's own ``l_zs``).
+    trials_scale : int
+        K: every configuration runs K times its trial count. Trial *i* is the same for every K
+        (its draws are seeded by its index), so the first ``trials`` of each configuration are
+        those of K = 1.
     """
+    k = check_trials_scale(trials_scale)
     out = []
     for c in study.configurations:
         lz = (l_zs or {}).get(c.key, c.l_zs)
-        for i in range(c.trials):
+        for i in range(c.trials * k):
             out.append(_trial(study, c, i, draw_disturbances(study, c, i), lz))
     return out
 
@@ -910,7 +1024,22 @@ def _flight_setup(trial: PerchTrial):
                                 c["phi_s"], speed=speed, accel=d.get("surface_accel"),
                                 t_start=g["t_start"] + d.get("surface_t_start", 0.0))
     cond = TerminalConditions(c["dv_ys"], c["dv_zs"], trial.l_zs)
-    return quad, limits, cfg, plant, initial, surface, cond
+    return quad, limits, cfg, plant, initial, surface, cond, _flight_errors(quad, cfg, d, trial.vehicle)
+
+
+def _flight_errors(quad, cfg, d: dict, vehicle: dict):
+    """The :class:`cupmech.planner.FlightErrors` of one trial's draws ``d`` and the study's settings."""
+    from dataclasses import replace
+
+    from cupmech.planner import FlightErrors
+
+    att = cfg.attitude
+    loop = {"omega_n": d.get("attitude_omega_n"), "zeta": d.get("attitude_zeta"), "rate_max": d.get("attitude_rate_max")}
+    loop = {k: v for k, v in loop.items() if v is not None}
+    return FlightErrors.from_design(
+        quad, state_latency=d.get("state_latency", 0.0), command_latency=d.get("command_latency", 0.0),
+        attitude=replace(att, **loop) if loop else None, roll_bias=d.get("roll_bias", 0.0),
+        gust_torque=d.get("gust_torque", 0.0), **vehicle)
 
 
 def fly(trial: PerchTrial, log: bool = False):
@@ -919,10 +1048,11 @@ def fly(trial: PerchTrial, log: bool = False):
 
     from cupmech.planner import simulate_closed_loop
 
-    quad, limits, cfg, plant, initial, surface, cond = _flight_setup(trial)
+    quad, limits, cfg, plant, initial, surface, cond, errors = _flight_setup(trial)
     if log:
         cfg = replace(cfg, log=True)
-    return simulate_closed_loop(initial, surface, cond, limits, cfg, plant, rng=trial.noise_seed)
+    return simulate_closed_loop(initial, surface, cond, limits, cfg, plant, rng=trial.noise_seed, errors=errors,
+                                error_rng=trial.error_seed)
 
 
 #: exceptions of the flight / impact code recorded as a ``diverged`` trial instead of aborting the run
@@ -1048,15 +1178,71 @@ def nominal_flight(study: PerchStudy, config: Configuration, l_zs: float | None 
 
 
 def calibrated_l_zs(study: PerchStudy, config: Configuration) -> dict:
-    """``l_zs`` for which the undisturbed flight of ``config`` touches the surface at the planned T
-    (:func:`cupmech.planner.calibrate_l_zs`, the simulated counterpart of the paper's
-    pre-experiments, Sec. IV-D)."""
+    """The planner's offset ``l_zs`` found by the study's simulated pre-experiment.
+
+    ``l_zs = "calibrated"``: the offset at which the undisturbed flight of ``config`` touches the
+    surface at the planned T (:func:`cupmech.planner.calibrate_l_zs`). ``"pre_experiment"``: that
+    offset, then lowered until the disturbed pre-experiment flights (:func:`pre_experiment_l_zs`)
+    reach the surface in the declared share. Both stand for the paper's pre-experiments that set
+    l_Zs to absorb the vehicle's lag (Sec. III-D, IV-D l. 531).
+    """
     from cupmech.planner import calibrate_l_zs
 
     t = _trial(study, config, -1, nominal_draws(study, config), config.l_zs, noise=False)
-    quad, limits, cfg, plant, initial, surface, cond = _flight_setup(t)
-    r = calibrate_l_zs(initial, surface, config.dv_ys, config.dv_zs, limits, cfg, plant)
-    return {"l_zs": float(r["l_zs"]), "converged": bool(r["converged"]), "status": r["result"].status}
+    quad, limits, cfg, plant, initial, surface, cond, errors = _flight_setup(t)
+    r = calibrate_l_zs(initial, surface, config.dv_ys, config.dv_zs, limits, cfg, plant, errors=errors)
+    out = {"l_zs": float(r["l_zs"]), "converged": bool(r["converged"]), "status": r["result"].status}
+    if study.l_zs_mode == "pre_experiment":
+        out["nominal_l_zs"] = out["l_zs"]
+        pre = pre_experiment_l_zs(study, config, out["l_zs"])
+        out.update({"l_zs": pre["l_zs"], "pre_experiment": pre})
+    return out
+
+
+#: trial index of pre-experiment flight j: negative indices -2, -3, ... (-1 is the nominal flight),
+#: so their random streams are not the campaign's
+def _pre_index(j: int) -> int:
+    return -2 - int(j)
+
+
+def pre_experiment_l_zs(study: PerchStudy, config: Configuration, l_zs: float, tol: float = 5e-3) -> dict:
+    """The largest ``l_zs`` at most ``l_zs`` at which the pre-experiment flights reach the surface.
+
+    ``study.pre_experiment = {"flights": n, "reach": r}``: n flights of ``config`` with the
+    study's disturbances (their own random streams, not the campaign's); the offset is bisected
+    on [0, ``l_zs``] to ``tol`` for the largest value at which at least ``r n`` of them touch the
+    surface (a lower offset puts the rendezvous point closer to the surface, so more flights
+    reach it). Only the flights are judged, never an impact outcome.
+
+    Returns
+    -------
+    dict
+        ``l_zs`` [m], ``reached`` (share of the flights that touched at it), ``flights``,
+        ``target``, ``evaluations``.
+    """
+    n = int(study.pre_experiment.get("flights", 20))
+    reach = float(study.pre_experiment.get("reach", 0.95))
+    draws = [draw_disturbances(study, config, _pre_index(j)) for j in range(n)]
+    evals = 0
+
+    def share(lz):
+        nonlocal evals
+        evals += 1
+        hit = sum(fly(_trial(study, config, _pre_index(j), draws[j], lz)).status == "contact" for j in range(n))
+        return hit / n
+
+    hi, s_hi = float(l_zs), share(float(l_zs))
+    if s_hi >= reach - 1e-12:
+        return {"l_zs": hi, "reached": s_hi, "flights": n, "target": reach, "evaluations": evals}
+    lo, s_lo = 0.0, share(0.0)
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        s_mid = share(mid)
+        if s_mid >= reach - 1e-12:
+            lo, s_lo = mid, s_mid
+        else:
+            hi = mid
+    return {"l_zs": lo, "reached": s_lo, "flights": n, "target": reach, "evaluations": evals}
 
 
 # ============================================================================ aggregation
@@ -1153,13 +1339,27 @@ def _spread(sub, col):
             "min": float(v.min()), "max": float(v.max()), "n": int(v.size)}
 
 
-def summarize(study: PerchStudy, trials, nominal: dict, run: dict | None = None) -> dict:
-    """``summary.json`` content (see the module docstring)."""
+def summarize(study: PerchStudy, trials, nominal: dict, run: dict | None = None, trials_scale: int = 1,
+              campaign=None) -> dict:
+    """``summary.json`` content (``docs/summary_schema.md``, section ``cupmech perch``).
+
+    Parameters
+    ----------
+    trials_scale : int
+        K of the run (the trials table holds K times each configuration's count).
+    campaign : cupmech.study.campaign.Campaign, optional
+        The paper's analysis of ``trials`` (computed when omitted).
+    """
+    from cupmech.study.campaign import kind_of
+
+    if campaign is None:
+        campaign = _campaign(study, trials, trials_scale)
     counts = aggregate(trials, [c.key for c in study.configurations])
     confs = {}
     for c in study.configurations:
         m = counts[c.key]
-        e = {**c.to_dict(), "l_zs_used": nominal.get(c.key, {}).get("l_zs_used", c.l_zs), "model": m}
+        e = {**c.to_dict(), "l_zs_used": nominal.get(c.key, {}).get("l_zs_used", c.l_zs), "model": m,
+             "kind": kind_of(study.calibration_targets, f"rate:{c.key}")}
         if c.paper is not None:
             ps, pn = c.paper["successes"], c.paper["trials"]
             e["paper_rate"] = {"successes": ps, "trials": pn, "rate": ps / pn, "wilson95": list(wilson_interval(ps, pn))}
@@ -1184,13 +1384,15 @@ def summarize(study: PerchStudy, trials, nominal: dict, run: dict | None = None)
                   "fidelity": study.fidelity, "l_zs_mode": study.l_zs_mode, "l_zs_margin": study.l_zs_margin,
                   "impact": study.impact,
                   "fingerprint": study.fingerprint(), "model_version": trial_model_version(study.impact),
-                  "trials": study.n_trials},
+                  "trials": study.n_trials * trials_scale, "trials_scale": trials_scale,
+                  "calibration_targets": list(study.calibration_targets)},
         "flight": dict(study.flight), "start": {"y": study.start[0], "z": study.start[1]},
         "geometry": study.geometry,
         "disturbances": {d.name: d.to_dict() for d in study.disturbances},
         "configurations": confs,
         "paired": paired_comparisons(study, trials, {k: v["l_zs_used"] for k, v in confs.items()}),
         "total": {"successes": tot_s, "trials": tot_n},
+        "campaign": campaign.to_dict(),
         "run": run or {},
     }
 
@@ -1210,12 +1412,13 @@ def write_report(summary: dict, path) -> Path:
         L += [s["description"], ""]
     L += [f"Study `{s['path']}`, seed {s['seed']}, impact fidelity `{s['fidelity']}`, planner offset l_zs: "
           f"`{s['l_zs_mode']}`" + (f" minus {1e3 * s['l_zs_margin']:.0f} mm" if s.get("l_zs_margin") else "")
-          + f", model version `{s['model_version']}`, {s['trials']} trials.", "",
+          + f", model version `{s['model_version']}`, {s['trials']} trials"
+          + (f" ({s['trials_scale']} times each configuration's count)" if s.get("trials_scale", 1) > 1 else "") + ".", "",
           "## Success rates", "",
           "Model: closed-loop flight with the declared disturbances -> state at contact -> simulated impact. "
           "Paper: Tables III-V. 95 % intervals: Wilson (rates), Newcombe hybrid score (difference).", "",
-          "| configuration | ΔV_Ys, ΔV_Zs [m/s] | l_Zs paper / used [m] | ν_s [m/s] | paper | model [95 % CI] | model − paper [95 % CI] | failures (mode) |",
-          "|---|---|---|---|---|---|---|---|"]
+          "| configuration | ΔV_Ys, ΔV_Zs [m/s] | l_Zs paper / used [m] | ν_s [m/s] | paper | model [95 % CI] | model − paper [95 % CI] | failures (mode) | kind |",
+          "|---|---|---|---|---|---|---|---|---|"]
     for k, e in summary["configurations"].items():
         m = e["model"]
         p = e.get("paper_rate")
@@ -1234,7 +1437,7 @@ def write_report(summary: dict, path) -> Path:
             parts.append("impact " + ", ".join(f"{a} {b}" for a, b in im.items()))
         fails = "; ".join(parts) or "none"
         L.append(f"| {k} | {e['dv_ys']:.2g}, {e['dv_zs']:.2g} | {e['l_zs_paper']:.3g} / {e['l_zs_used']:.3g} | "
-                 f"{e['surface_speed']:+.2f} | {ptxt} | {mtxt} | {dtxt} | {fails} |")
+                 f"{e['surface_speed']:+.2f} | {ptxt} | {mtxt} | {dtxt} | {fails} | {e.get('kind', 'predicted')} |")
     tot = summary["total"]
     L += ["", f"All configurations: {tot['successes']}/{tot['trials']} successes. Failures: `flight` = the flight "
           "never touched the surface (miss: no contact within hold_time after T; crash: fell below z = 0 first), "
@@ -1248,6 +1451,11 @@ def write_report(summary: dict, path) -> Path:
             L.append(f"| {pc['a']} | {pc['b']}{flag} | {pc['pairs']} | {pc['both']} | {pc['only_a']} | {pc['only_b']} | "
                      f"{pc['neither']} | {pc['mcnemar_p']:.3g} |")
         L.append("")
+    if summary.get("campaign"):
+        from cupmech.study.campaign import campaign_markdown
+
+        L += campaign_markdown(summary["campaign"], [Path(path).parent / p for p in summary.get("plots", [])],
+                               Path(path).parent)
     L += [
           "## Nominal flights (no disturbance)", "",
           "Tracking errors at the planned rendezvous time T with respect to the desired terminal state of the true "
@@ -1324,7 +1532,7 @@ class PerchRun:
 def l_zs_offsets(study: PerchStudy) -> dict:
     """Offset used by the planner per configuration [m]: the configuration's ``l_zs``
     (``l_zs = "paper"``) or :func:`calibrated_l_zs` minus ``l_zs_margin`` (``"calibrated"``)."""
-    if study.l_zs_mode != "calibrated":
+    if study.l_zs_mode not in ("calibrated", "pre_experiment"):
         return {c.key: c.l_zs for c in study.configurations}
     return {c.key: max(0.0, calibrated_l_zs(study, c)["l_zs"] - study.l_zs_margin) for c in study.configurations}
 
@@ -1333,7 +1541,7 @@ def _nominal_block(study: PerchStudy) -> dict:
     out = {}
     for c in study.configurations:
         e = {"l_zs_paper": c.l_zs}
-        if study.l_zs_mode == "calibrated":
+        if study.l_zs_mode in ("calibrated", "pre_experiment"):
             cal = calibrated_l_zs(study, c)
             e["calibration"] = cal
             e["l_zs_used"] = max(0.0, cal["l_zs"] - study.l_zs_margin)
@@ -1355,7 +1563,7 @@ def _trials_frame(recs: list[dict]):
 
 
 def run_perch_study(path, out, scheduler: str | None = None, workers: int | None = None, fresh: bool = False,
-                    progress: bool | None = None) -> PerchRun:
+                    progress: bool | None = None, trials_scale: int = 1, plots: bool | None = None) -> PerchRun:
     """Run (or resume) a perch Monte Carlo study and write its outputs into ``out``.
 
     Parameters
@@ -1372,6 +1580,11 @@ def run_perch_study(path, out, scheduler: str | None = None, workers: int | None
         Discard results of another study or model version in ``out``.
     progress : bool, optional
         Progress bar on stderr (default: when stderr is a terminal).
+    trials_scale : int
+        K in [1, 1000]: each configuration runs K times its trial count (:func:`make_trials`);
+        the trials of another K found in ``out`` are reused (same study fingerprint).
+    plots : bool, optional
+        Write the campaign figures into ``out/plots`` (default: when matplotlib is installed).
 
     Returns
     -------
@@ -1381,6 +1594,7 @@ def run_perch_study(path, out, scheduler: str | None = None, workers: int | None
     from cupmech.study.store import PointStore, atomic_write_text
 
     t0 = time.perf_counter()
+    trials_scale = check_trials_scale(trials_scale)
     study = load_perch_study(path)
     parse_scheduler(scheduler)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 1024):
@@ -1410,7 +1624,7 @@ def run_perch_study(path, out, scheduler: str | None = None, workers: int | None
                                                    indent=1, allow_nan=False, default=_json_default) + "\n")
         l_zs = {k: v["l_zs_used"] for k, v in nominal.items()}
 
-        trials = make_trials(study, l_zs)
+        trials = make_trials(study, l_zs, trials_scale)
         order = {c.key: i for i, c in enumerate(study.configurations)}
         known = store.load()
         tasks = []
@@ -1453,7 +1667,10 @@ def run_perch_study(path, out, scheduler: str | None = None, workers: int | None
         trials_path = store.write_table(df, "trials.parquet")
         run = {"n_simulated": len(tasks), "n_reused": n_reused, "runner": runner_desc,
                "wall_time_s": time.perf_counter() - t0}
-        summary = summarize(study, df, nominal, run)
+        campaign = _campaign(study, df, trials_scale)
+        figures = _campaign_plots(campaign, store.out / "plots", plots)
+        summary = summarize(study, df, nominal, run, trials_scale, campaign)
+        summary["plots"] = [str(p.relative_to(store.out)) for p in figures]
         summary_path = store.out / "summary.json"
         atomic_write_text(summary_path, json.dumps(summary, indent=1, allow_nan=False, default=_json_default) + "\n")
         report_path = write_report(summary, store.out / "report.md")
@@ -1461,6 +1678,26 @@ def run_perch_study(path, out, scheduler: str | None = None, workers: int | None
                         run["wall_time_s"], runner_desc, summary)
     finally:
         store.close()  # releases the directory lock
+
+
+def _campaign(study: PerchStudy, df, trials_scale: int):
+    from cupmech.study.campaign import analyse_campaign
+
+    return analyse_campaign(df, study.configurations, study.calibration_targets, trials_scale)
+
+
+def _campaign_plots(campaign, folder: Path, plots: bool | None) -> list[Path]:
+    """The campaign figures (none when ``plots`` is False, or None and matplotlib is missing)."""
+    if plots is False:
+        return []
+    if plots is None:
+        import importlib.util
+
+        if importlib.util.find_spec("matplotlib") is None:
+            return []
+    from cupmech.study.campaign import write_campaign_plots
+
+    return write_campaign_plots(campaign, folder)
 
 
 def _default_workers() -> int:

@@ -112,12 +112,12 @@ def test_evacuation_converges(runs):
 
 def test_min_pressure_converges(runs):
     # the most negative pressure is a peak of the pump-down/decompression history: every step is
-    # within 1 % of the finest (8.5 % with the loads lagging one step). Since impact-0.19.0 (the
-    # vehicle's attitude hold) all steps agree to < 0.1 % (2e-4 s: 0.005 %), below the level at
-    # which their order means anything, so only the bound is tested
+    # within 1 % of the finest (measured 0.4 % at 2e-4 s; 8.5 % with the loads lagging one step),
+    # the production step farthest from it (the finer steps agree to ~0.03 %)
     v = [r.min_pressure_Pa for r in runs]
     err = [abs(x - v[-1]) for x in v[:-1]]
     assert all(e <= 0.01 * abs(v[-1]) for e in err), v
+    assert err[0] == max(err), (v, err)
 
 
 @pytest.mark.parametrize("gripper", ["md_gripper.toml", "conv_cups.toml"])

@@ -297,19 +297,14 @@ def test_mechanism_a_lost_seal_gets_hold_time_to_reseal():
     after the perch while the airframe rolls onto the next cup. With ``after_hold`` the run
     ends at hold_time after the perch, the instant it finds no cup sealed (a peel); with
     ``continuous`` every loss gets hold_time to re-seal, the airframe rolls on, seals again and
-    comes to rest. With the thrust cut at once at the perch (``quadrotor.control.contact_thrust =
-    "cut_at_perch"``, the vehicle of impact-0.18.0 and before, when the rule was made): with the
-    default vehicle's lifts decaying over the motor lag after the perch the airframe is pulled
-    off before it rolls onto the next cup, and both rules peel."""
+    comes to rest."""
     m = cupmech.load_model_params()
-    q = cupmech.load_quadrotor()
-    quad = q.model_copy(update={"control": q.control.model_copy(update={"contact_thrust": "cut_at_perch"})})
     kw = dict(phi_s=math.radians(70.0), dv_zs=-1.4694139695973394, dv_ys=-0.3968871446796385,
               phi_e=math.radians(22.757368644994962), fidelity="reduced")
     runs = {}
     for rule in ("after_hold", "continuous"):
         model = m.model_copy(update={"solver": m.solver.model_copy(update={"seal_loss_end": rule})})
-        runs[rule] = simulate_impact("md_gripper.toml", model=model, quadrotor=quad, **kw)
+        runs[rule] = simulate_impact("md_gripper.toml", model=model, **kw)
     old, new = runs["after_hold"], runs["continuous"]
     hold, h = m.solver.hold_time, m.solver.reduced_step_size
     assert (old.outcome, old.mode) == ("v_failure", "peel")

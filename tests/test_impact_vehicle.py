@@ -83,12 +83,17 @@ def test_closed_form_a_perch_still_moving_at_the_end_is_not_held(final_rest, exp
     assert classify(rec) == expect
 
 
-def test_default_vehicle_is_stalled_at_the_perch():
-    """The design's vehicle holds its attitude and is stalled at the perch (the nominal 70 deg
-    MD-Gripper impact: held, stall time = perch time)."""
-    r = simulate_impact("md_gripper.toml", phi_s=math.radians(70.0), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0)
+def test_attitude_hold_is_stalled_at_the_perch():
+    """With the attitude hold and stall = "at_perch" the nominal 70 deg MD-Gripper impact is
+    held and the vehicle stalled at the perch; the design's vehicle cuts its thrust at the
+    perch (no stall time)."""
+    kw = dict(phi_s=math.radians(70.0), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0)
+    r = simulate_impact("md_gripper.toml", quadrotor=_quad(contact_thrust="attitude_hold", stall="at_perch"), **kw)
     assert (r.outcome, r.mode) == ("success", "held")
     assert r.stall_time_s == r.perch_time_s
+    d = simulate_impact("md_gripper.toml", **kw)
+    assert cupmech.load_quadrotor().control.contact_thrust == "cut_at_perch"
+    assert d.stall_time_s is None and (d.outcome, d.mode) == ("success", "held")
 
 
 def test_attitude_hold_stalls_the_resting_perch():

@@ -17,7 +17,7 @@ from cupmech.errors import CupmechInputError
 __all__ = ["MODEL_VERSION", "ImpactResult", "simulate_impact", "FIDELITIES", "load_impact_designs"]
 
 #: Version of the impact physics; bump whenever a change can alter an outcome or a metric.
-MODEL_VERSION = "impact-0.19.0"
+MODEL_VERSION = "impact-0.19.1"
 
 FIDELITIES = ("reduced", "full")
 

@@ -71,3 +71,11 @@ def test_mechanism_tangential_velocity_decides_an_under_rotated_compliant_cup():
 def test_validation_compliant_mount_reduced_against_full(dv_ys, expect):
     """The full model (ANCF lips on the hinged holders) shows the same dichotomy."""
     assert _conv(-22.0, dv_ys, 1.0, fidelity="full").mode == expect
+
+
+def test_wheel_with_compliant_mounts_is_full_fidelity_only():
+    """The reduced wheel with hinged holders is not validated (it peels at phi_e -4 and -28 deg
+    where the full model holds): the reduced model refuses it in one line."""
+    with pytest.raises(cupmech.CupmechInputError, match="fidelity 'full'"):
+        simulate_impact("md_gripper.toml", phi_s=math.radians(70.0), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0,
+                        overrides={"md_gripper:mount.bending_stiffness": 1.0})

@@ -327,6 +327,13 @@ class ImpactModel:
         elif s.fidelity == "reduced":
             self.h = float(model.solver.reduced_step_size)
             if grip.mount.compliant:
+                if grip.kind == "wheel":
+                    # not reproduced: the reduced wheel with hinged holders peels where the full
+                    # model holds (70 deg, (0.3, -0.5) m/s, 1 N m/rad: phi_e -4 and -28 deg)
+                    from cupmech.errors import CupmechInputError
+
+                    raise CupmechInputError(f"{grip.name}: mount.bending_stiffness > 0 on a wheel gripper needs "
+                                            "fidelity 'full' (the reduced model does not reproduce it)")
                 # the light holders on their hinges under the explicit contact loads
                 self.h = min(self.h, float(model.solver.mount_step_size))
         else:

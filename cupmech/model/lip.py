@@ -646,27 +646,36 @@ def add_cantilever(mbs, *, body, root_local, angle_local, length, n_elements, EI
     springs = []
     if foundation_stiffness is not None:
         e_r = unit2(foundation_direction_local, "foundation_direction_local")
-        kf = foundation_stiffness if callable(foundation_stiffness) else (lambda s, _k=float(foundation_stiffness): _k)
-        if foundation_points == 0:           # nodal lumping (trapezoidal)
-            pts = [(e, xi, w) for e in range(n_el) for xi, w in ((0.0, 0.5), (h, 0.5))]
-            pts = [(e, xi, w * h) for e, xi, w in pts if not (e == 0 and xi == 0.0)]
-        else:
-            if not 1 <= int(foundation_points) <= 4:
-                raise CupmechInputError("foundation_points: must be 0 (nodal) or 1..4 Gauss points")
-            xg, wg = np.polynomial.legendre.leggauss(int(foundation_points))
-            pts = [(e, 0.5 * h * (1.0 + xi), 0.5 * h * w) for e in range(n_el) for xi, w in zip(xg, wg)]
-        for e, xi, wlen in pts:
-            s = e * h + xi
-            kk = float(kf(s)) * wlen
-            if kk <= 0:
-                continue
-            p_loc = np.asarray(root_local, dtype=float) + d_loc * s
+        for e, xi, kk in foundation_layout(n_el, h, foundation_stiffness, foundation_points):
+            p_loc = np.asarray(root_local, dtype=float) + d_loc * (e * h + xi)
             m0 = _exu.rigid_marker(mbs, body, p_loc, 0.0)
             m1 = mbs.AddMarker(MarkerBodyRigid(bodyNumber=cables[e], localHT=exu.HT(translation=[xi, 0.0, 0.0])))
             springs.append(mbs.AddObject(ObjectConnectorLinearSpringDamper(
                 markerNumbers=[m0, m1], stiffness=kk, damping=foundation_damping_factor * kk,
                 axisMarker0=[float(e_r[0]), float(e_r[1]), 0.0])))
     return _Cantilever(nodes=nodes, cables=cables, clamp=clamp, element_length=h, foundation=springs)
+
+
+def foundation_layout(n_el: int, h: float, foundation_stiffness, foundation_points: int = 2) -> list:
+    """The foundation springs of a cantilever of ``n_el`` elements of length ``h`` [m] (see
+    :func:`add_cantilever`): ``(element, xi [m], stiffness [N/m])`` each, at the Gauss points of
+    every element (``foundation_points`` 1..4) or lumped on the nodes (0, trapezoidal), with the
+    stiffness ``k_f(s) w`` of the arc ``w`` it stands for; springs of zero stiffness are left out."""
+    kf = foundation_stiffness if callable(foundation_stiffness) else (lambda s, _k=float(foundation_stiffness): _k)
+    if foundation_points == 0:           # nodal lumping (trapezoidal)
+        pts = [(e, xi, w) for e in range(n_el) for xi, w in ((0.0, 0.5), (h, 0.5))]
+        pts = [(e, xi, w * h) for e, xi, w in pts if not (e == 0 and xi == 0.0)]
+    else:
+        if not 1 <= int(foundation_points) <= 4:
+            raise CupmechInputError("foundation_points: must be 0 (nodal) or 1..4 Gauss points")
+        xg, wg = np.polynomial.legendre.leggauss(int(foundation_points))
+        pts = [(e, 0.5 * h * (1.0 + xi), 0.5 * h * w) for e in range(n_el) for xi, w in zip(xg, wg)]
+    out = []
+    for e, xi, wlen in pts:
+        kk = float(kf(e * h + xi)) * wlen
+        if kk > 0:
+            out.append((e, float(xi), kk))
+    return out
 
 
 # ============================================================================= the lip
@@ -750,14 +759,9 @@ class LipHandle:
         """Matrix S (n_c, n_nodes*4) with contact point positions = S @ q (x and y separately)."""
         if getattr(self, "_S", None) is None:
             h = self.section.length / len(self.cables)
-            nn = len(self.nodes)
-            S = np.zeros((len(self.contact_points), 2 * nn))   # weights of (pos, slope) per node
+            S = np.zeros((len(self.contact_points), 2 * len(self.nodes)))   # weights of (pos, slope) per node
             for k, (e, xi) in enumerate(self.contact_points):
-                z = xi / h
-                S[k, 2 * e] = 1 - 3 * z**2 + 2 * z**3
-                S[k, 2 * e + 1] = h * (z - 2 * z**2 + z**3)
-                S[k, 2 * e + 2] = 3 * z**2 - 2 * z**3
-                S[k, 2 * e + 3] = h * (-z**2 + z**3)
+                S[k, 2 * e:2 * e + 4] = hermite_weights(xi, h)
             self._S = S
         return self._S
 
@@ -1260,12 +1264,16 @@ def _dense_interp(n_el: int, h: float, m: int = _CHAMBER_SAMPLES) -> np.ndarray:
     pts = [(0, 0.0)] + [(e, h * (j + 1) / m) for e in range(n_el) for j in range(m)]
     S = np.zeros((len(pts), 2 * (n_el + 1)))
     for k, (e, xi) in enumerate(pts):
-        z = xi / h
-        S[k, 2 * e] = 1 - 3 * z**2 + 2 * z**3
-        S[k, 2 * e + 1] = h * (z - 2 * z**2 + z**3)
-        S[k, 2 * e + 2] = 3 * z**2 - 2 * z**3
-        S[k, 2 * e + 3] = h * (-z**2 + z**3)
+        S[k, 2 * e:2 * e + 4] = hermite_weights(xi, h)
     return S
+
+
+def hermite_weights(xi: float, h: float) -> np.ndarray:
+    """Cubic Hermite weights ``(S1, S2, S3, S4)`` of an ANCF cable element of length ``h`` [m] at
+    ``xi`` in [0, h] [m]: a point is ``S1 r_0 + S2 r_0' + S3 r_1 + S4 r_1'`` (node positions
+    ``r``, slopes ``r'``)."""
+    z = xi / h
+    return np.array([1 - 3 * z**2 + 2 * z**3, h * (z - 2 * z**2 + z**3), 3 * z**2 - 2 * z**3, h * (-z**2 + z**3)])
 
 
 def _chamber_half_volumes(pos, a0, ax, p, n, offset, cap_height):
@@ -1319,17 +1327,6 @@ def _volumes(poly, a0, ax) -> np.ndarray:
     r0, r1, z0, z1 = r[:, :-1], r[:, 1:], z[:, :-1], z[:, 1:]
     acc = np.einsum("lm,lm->l", r0 + r1, r0 * z1 - r1 * z0) + (r[:, -1] + r[:, 0]) * (r[:, -1] * z[:, 0] - r[:, 0] * z[:, -1])
     return math.pi * np.abs(acc) / 6.0
-
-
-def _hermite(q0, q1, qt0, qt1, xi, h):
-    """Position and velocity at ``xi`` in [0, 1] of a cubic Hermite (ANCF cable) element."""
-    s1 = 1 - 3 * xi**2 + 2 * xi**3
-    s2 = h * (xi - 2 * xi**2 + xi**3)
-    s3 = 3 * xi**2 - 2 * xi**3
-    s4 = h * (-xi**2 + xi**3)
-    x = s1 * q0[:2] + s2 * q0[2:] + s3 * q1[:2] + s4 * q1[2:]
-    v = s1 * qt0[:2] + s2 * qt0[2:] + s3 * qt1[:2] + s4 * qt1[2:]
-    return x, v
 
 
 def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, plane: Plane,

@@ -576,25 +576,38 @@ def test_contact_active_set_holds_where_regularised_friction_creeps():
     assert abs(x_end - x5) < 1e-8
 
 
-def test_lip_batch_equals_lip_readouts():
-    """LipBatch (one vectorised pass over all lips) reproduces LipHandle.readout and the
-    contact-set update of each lip, on lips clamped to a tilted, moving holder."""
+def test_lip_compiled_readouts_equal_lip_readouts():
+    """LipLoads (the compiled pass over all lips) reproduces LipHandle.readout, the contact-set
+    update and the suction loads of each lip, on lips clamped to a tilted, moving holder and
+    pressed into the plane (the state of an Exudyn run with the loads as items)."""
     from exudyn.itemInterface import NodeRigidBody2D, ObjectRigidBody2D
 
-    from cupmech.model.lip import LipBatch
+    from cupmech.model.lip_loads import LipLoads
 
-    sc, mbs = _exu.new_system()
-    nb = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, -_tip_level() + 0.3e-3, 0.15],
-                                     initialVelocities=[0.2, -0.4, 0.5]))
-    ob = mbs.AddObject(ObjectRigidBody2D(nodeNumber=nb, mass=0.02, inertia=2e-6))
     plane = Plane(point=(0.0, 0.0), normal=(0.0, 1.0))
-    hs = []
-    for side in (+1, -1):
-        root, ang = lip_mount(CUP, side)
-        hs.append(add_ancf_lip(mbs, body=ob, root_local=root, angle_local=ang, cup=CUP, model=MODEL,
-                               surface=SURF, plane=plane, side=side, n_elements=4, active_set=True))
-    mbs.SetPostNewtonUserFunction(lambda mbs, t: [float(sum(h.update_contact_set(mbs, t=t) for h in hs)), -1.0])
-    mbs.Assemble()
+    systems = []
+    for compiled in (False, True):
+        sc, mbs = _exu.new_system()
+        nb = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, -_tip_level() + 0.3e-3, 0.15],
+                                         initialVelocities=[0.2, -0.4, 0.5]))
+        ob = mbs.AddObject(ObjectRigidBody2D(nodeNumber=nb, mass=0.02, inertia=2e-6))
+        hs = []
+        for side in (+1, -1):
+            root, ang = lip_mount(CUP, side)
+            hs.append(add_ancf_lip(mbs, body=ob, root_local=root, angle_local=ang, cup=CUP, model=MODEL,
+                                   surface=SURF, plane=plane, side=side, n_elements=4, active_set=True,
+                                   compiled_loads=compiled))
+        loads = LipLoads() if compiled else None
+        if compiled:
+            loads.add(mbs, hs)
+        else:
+            mbs.SetPostNewtonUserFunction(lambda mbs, t, hs=hs: [float(sum(h.update_contact_set(mbs, t=t) for h in hs)),
+                                                                 -1.0])
+        mbs.Assemble()
+        if compiled:
+            loads.finish(mbs)
+        systems.append((sc, mbs, hs, loads))
+    sc, mbs, hs, _ = systems[0]
     ss = _active_settings(0.0005)
     for k in range(20):                       # advance in 0.5 ms pieces until a lip touches
         ss.timeIntegration.startTime, ss.timeIntegration.endTime = 5e-4 * k, 5e-4 * (k + 1)
@@ -602,27 +615,38 @@ def test_lip_batch_equals_lip_readouts():
         if any(h._flags.any() for h in hs):
             break
     assert any(h._flags.any() for h in hs)
-    batch = LipBatch(mbs, hs)
     q = np.asarray(mbs.systemData.GetODE2Coordinates())
     qt = np.asarray(mbs.systemData.GetODE2Coordinates_t())
-    vol, gap, fn, ft = batch.readout(mbs, q, qt)
+    t = float(mbs.systemData.GetTime())
+    _, mbs_c, _, loads = systems[1]
+    for i, h in enumerate(hs):
+        loads.flags[i], loads.slip[i], loads.anchor[i] = h.contact_states()
+    out = loads.readout(q, qt, t)
     for i, h in enumerate(hs):
         r = h.readout(mbs, q, qt)
-        assert vol[i] == pytest.approx(r[0], rel=1e-12)
-        assert gap[i] == pytest.approx(r[2], rel=1e-12, abs=1e-15)
-        assert fn[i] == pytest.approx(r[4], rel=1e-12, abs=1e-12)
-        assert ft[i] == pytest.approx(r[5], rel=1e-12, abs=1e-12)
-    # the converged set is consistent: neither path changes it
-    t = float(mbs.systemData.GetTime())
-    assert batch.update_contact_sets(mbs, q, qt, t) == sum(h.update_contact_set(mbs, q, qt, t) for h in hs) == 0
+        assert out[i, 0] == pytest.approx(r[0], rel=1e-12)
+        assert out[i, 1] == pytest.approx(r[2], rel=1e-12, abs=1e-15)
+        assert out[i, 2] == pytest.approx(r[4], rel=1e-12, abs=1e-12)
+        assert out[i, 3] == pytest.approx(r[5], rel=1e-12, abs=1e-12)
+    # the converged set is consistent: neither path changes it; a state pushed into the plane
+    # changes both alike
+    assert loads.update_contact_sets(q, qt, t) == sum(h.update_contact_set(mbs, q, qt, t) for h in hs) == 0
+    loads.count_friction = True
+    q2, qt2 = q.copy(), qt.copy()
+    q2[hs[0]._idx[1:, 1]] -= 2e-4
+    qt2[hs[1]._idx[1:, 0]] += 0.3
+    n_items = sum(h.update_contact_set(mbs, q2, qt2, t) for h in hs)
+    assert n_items > 0 and loads.update_contact_sets(q2, qt2, t) == n_items
+    for i, h in enumerate(hs):
+        for a, b in zip(h.contact_states(), (loads.flags[i], loads.slip[i], loads.anchor[i])):
+            assert np.asarray(b) == pytest.approx(np.asarray(a), rel=1e-12, abs=1e-15)
     # suction loads: same nodal loads and resultants
     ref = [h.set_pressure_difference(mbs, 3.0e4 * (i + 1), q) for i, h in enumerate(hs)]
-    loads = [[np.asarray(mbs.GetLoadParameter(ld, "loadVector")) for ld in h.pressure_loads] for h in hs]
-    res = batch.set_pressure_differences(mbs, q, [3.0e4, 6.0e4])
-    for i, h in enumerate(hs):
+    nodal = [[np.asarray(mbs.GetLoadParameter(ld, "loadVector"))[:2] for ld in h.pressure_loads] for h in hs]
+    res = loads.set_pressure(q, [3.0e4, 6.0e4])
+    for i in range(2):
         assert res[i] == pytest.approx(np.array(ref[i]), rel=1e-12, abs=1e-15)
-        for ld, v in zip(h.pressure_loads, loads[i]):
-            assert np.asarray(mbs.GetLoadParameter(ld, "loadVector")) == pytest.approx(v, rel=1e-12, abs=1e-15)
+        assert loads.f_press[i] == pytest.approx(np.array(nodal[i]), rel=1e-12, abs=1e-15)
 
 
 def test_lip_chamber_excludes_air_beyond_the_seal_line():
@@ -646,3 +670,83 @@ def test_lip_chamber_excludes_air_beyond_the_seal_line():
     r1, r_s = SEC.root_radius, SEC.root_radius + h_s * math.tan(SEC.cone_angle)
     v_ref = math.pi * h_s / 3 * (r1**2 + r1 * r_s + r_s**2) + math.pi * r_s**2 * (h - h_s)
     assert vols[-1] == pytest.approx(v_ref, rel=1e-9)
+
+
+def _lips_on_a_moving_holder(compiled: bool, plane):
+    """Two active-set ANCF lips (4 elements, with their weight) on a tilted rigid holder, their
+    loads as Exudyn items or as :class:`~cupmech.model.lip_loads.LipLoads`."""
+    from exudyn.itemInterface import NodeRigidBody2D, ObjectRigidBody2D
+
+    from cupmech.model.lip_loads import LipLoads
+
+    sc, mbs = _exu.new_system()
+    nb = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, 0.02, 0.15], initialVelocities=[0.2, -0.4, 0.5]))
+    ob = mbs.AddObject(ObjectRigidBody2D(nodeNumber=nb, mass=0.02, inertia=2e-6))
+    hs = []
+    for side in (+1, -1):
+        root, ang = lip_mount(CUP, side)
+        hs.append(add_ancf_lip(mbs, body=ob, root_local=root, angle_local=ang, cup=CUP, model=MODEL, surface=SURF,
+                               plane=plane, side=side, n_elements=4, active_set=True, gravity=(1.0, -9.81),
+                               compiled_loads=compiled))
+    loads = None
+    if compiled:
+        loads = LipLoads()
+        loads.add(mbs, hs)
+    mbs.Assemble()
+    if compiled:
+        loads.finish(mbs)
+    return mbs, hs, loads
+
+
+def test_lip_compiled_loads_equal_the_exudyn_items():
+    """The lips' foundation, contact (every contact/stick/slip state), suction and weight as one
+    compiled LipLoads object give the residual of the Exudyn items (LinearSpringDamper,
+    symbolic CartesianSpringDamper, LoadForceVector, LoadMassProportional) to round-off, at a
+    random state of a tilted, moving holder against an inclined plane moving at constant
+    velocity, and their analytic Jacobian is Exudyn's finite-difference one to its truncation
+    error (relative 1e-6 in the stiffness, 1e-4 in the damping part)."""
+    import exudyn as exu
+
+    plane = Plane(point=(0.0, 0.0), normal=(math.sin(0.2), math.cos(0.2)), velocity=(0.3, 0.0))
+    rng = np.random.default_rng(1)
+    built = [_lips_on_a_moving_holder(False, plane), _lips_on_a_moving_holder(True, plane)]
+    n = len(built[0][0].systemData.GetODE2Coordinates())
+    q, v, t = 1e-3 * rng.standard_normal(n), 0.1 * rng.standard_normal(n), 0.01
+    nc = len(built[0][1][0].contact_points)
+    flags = rng.integers(0, 2, (2, nc)).astype(float)
+    slip = rng.integers(-1, 2, (2, nc)).astype(float)
+    anchor = 1e-3 * rng.standard_normal((2, nc))
+    dps = [3.0e4, 5.0e4]
+    ss = _exu.dynamic_settings(MODEL)
+    out = []
+    for mbs, hs, loads in built:
+        sd = mbs.systemData
+        if loads is None:
+            k, d, _, _ = hs[0].contact_law
+            for i, h in enumerate(hs):
+                for c, co in enumerate(h.contact_connectors):
+                    mbs.SetObjectParameter(co, "stiffness", [k, flags[i, c], k])
+                    mbs.SetObjectParameter(co, "damping", [d, slip[i, c], d])
+                    mbs.SetObjectParameter(co, "offset", [0.0, 0.0, anchor[i, c]])
+                h.set_pressure_difference(mbs, dps[i], q)
+        else:
+            loads.flags[:], loads.slip[:], loads.anchor[:] = flags, slip, anchor
+            loads.set_pressure(q, np.array(dps))
+        solver = exu.MainSolverImplicitSecondOrder()
+        solver.InitializeSolver(mbs, ss)
+        sd.SetODE2Coordinates(q.tolist())
+        sd.SetODE2Coordinates_t(v.tolist())
+        sd.SetTime(t)
+        if loads is not None:
+            loads.apply(mbs, q, v, t)
+        solver.ComputeODE2RHS(mbs)
+        res = np.asarray(solver.GetSystemResidual())[:n].copy()
+        jac = []
+        for fq, fv in ((1.0, 0.0), (0.0, 1.0)):
+            solver.ComputeJacobianODE2RHS(mbs, fq, fv, 0.0)
+            jac.append(np.asarray(solver.GetSystemJacobian())[:n, :n].copy())
+        out.append((res, jac))
+    (r_items, j_items), (r_comp, j_comp) = out
+    assert np.max(np.abs(r_comp - r_items)) <= 1e-12 * np.max(np.abs(r_items))
+    for a, b, tol in zip(j_items, j_comp, (1e-6, 1e-4)):
+        assert np.max(np.abs(b - a)) <= tol * np.max(np.abs(a))

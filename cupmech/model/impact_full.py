@@ -17,8 +17,11 @@ Numerics (what makes one impact take seconds instead of minutes)
       full Newton cycled between two iterates and Exudyn halved the step ~200 times per
       impact, now it does not (``step_reductions`` counts any halving that still happens; it
       is only a fallback on a real Newton failure);
-    * read-outs, contact-set updates and lip suction of all lips in one vectorised pass per
-      step (:class:`cupmech.model.lip.LipBatch`);
+    * the lips' foundation springs, contact, suction and weight are not Exudyn items but one
+      ``ObjectGenericODE2`` whose forces and analytic Jacobian are compiled kernels, set before
+      each Newton residual (:class:`cupmech.model.lip_loads.LipLoads`; the same residual as the
+      items, whose finite-difference Jacobians and per-item overhead took ~85 % of the solve);
+      read-outs, contact-set updates and suction of all lips are compiled passes too;
     * lips are built only for cups near the surface. A lip is a cantilever clamped to its
       holder that, out of contact, carries only its own inertia (0.37 g per side). A cup whose
       lowest lip point is more than :attr:`FullImpactModel.lip_build_margin` above the surface
@@ -151,9 +154,12 @@ class FullImpactModel(ImpactModel):
         self.lip_builds = []          # (time [s], cup index) of every lip build
         self.step_reductions = 0
         self._pending = []
-        self._batch = None
-        self._batch_cups = []
-        self._lip_dp = [0.0] * len(self._mounts)
+        from cupmech.model.lip_loads import LipLoads
+
+        self._loads = LipLoads()                 # all built lips' loads, one compiled pass
+        self._loads.count_friction = self.friction_repeats
+        self._built = []                       # cups with lips, in the order of self._loads.lips
+        self._lip_dp = np.zeros(0)             # the lips' last pressure difference [Pa]
         self._t_last = -1.0
         self._h_nominal = None
         from cupmech.model.lip import _body_initial_state
@@ -192,7 +198,7 @@ class FullImpactModel(ImpactModel):
                                 root_axial=-self.cc.h_l)
             pair.append(add_ancf_lip(mbs, body=body, root_local=root, angle_local=a, cup=s.gripper.cup,
                                      model=s.model, surface=s.surface, plane=self._plane, side=side,
-                                     active_set=True, gravity=self.gvec))
+                                     active_set=True, gravity=self.gvec, compiled_loads=True))
             # inertia of the straight lip about the body's centre of mass (its node)
             r0 = np.asarray(root, dtype=float)
             dvec = np.array([math.cos(a), math.sin(a)])
@@ -207,19 +213,20 @@ class FullImpactModel(ImpactModel):
         mbs.SetObjectParameter(body, "mass", max(m_b - dm, 0.5 * m_b))
         mbs.SetObjectParameter(body, "inertia", max(j_b - dj, 0.1 * j_b))
         self.lips[j] = tuple(pair)
+        self._loads.add(mbs, pair)
+        self._built.append(j)
+        self._lip_dp = np.concatenate([self._lip_dp, np.zeros(2)])
 
-    def _lip_batch(self, mbs):
-        """The :class:`~cupmech.model.lip.LipBatch` of all built lips (rebuilt after a lip build)."""
-        if self._batch is None:
-            cups = [j for j, pair in enumerate(self.lips) if pair is not None]
-            if not cups:
-                return None
-            from cupmech.model.lip import LipBatch
-
-            self._batch = LipBatch(mbs, [lp for j in cups for lp in self.lips[j]])
-            self._batch.repeat_on_friction = self.friction_repeats
-            self._batch_cups = cups
-        return self._batch
+    def _lip_loads(self, mbs):
+        """The :class:`~cupmech.model.lip_loads.LipLoads` of the built lips, indexed for the
+        assembled system (``None`` before any lip is built)."""
+        if not self._built:
+            return None
+        if not self._loads._ready:
+            self._loads.finish(mbs)
+            self._cup_rows = np.array(self._built)
+            self._cup_bodies = np.array([self.cups[j].body for j in self._built])
+        return self._loads
 
     def _make_pneumatics(self, v0):
         # the same shared vacuum line as the reduced model, stepped by the elapsed time
@@ -230,12 +237,11 @@ class FullImpactModel(ImpactModel):
         """After each Newton solve: update the lips' contact sets; a change makes Exudyn
         repeat the step with the new set (discontinuous iteration)."""
         try:
-            batch = self._lip_batch(mbs)
-            if batch is None:
+            loads = self._lip_loads(mbs)
+            if loads is None:
                 return [0.0, -1.0]
             sd = mbs.systemData
-            changes = batch.update_contact_sets(mbs, np.asarray(sd.GetODE2Coordinates()),
-                                                np.asarray(sd.GetODE2Coordinates_t()), t)
+            changes = loads.update_contact_sets(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), t)
             self.contact_set_changes += changes
             return [float(changes), -1.0]
         except Exception as exc:  # never let an exception escape into the C++ solver
@@ -262,64 +268,66 @@ class FullImpactModel(ImpactModel):
         if pending:
             self._pending = pending
             return False
-        for cu in self.cups:
-            cu.state.set_lip_readout(None, None, None, None)
-        batch = self._lip_batch(mbs)
-        if batch is not None:
-            vol, gap, fn, _ = batch.readout(mbs, q, np.asarray(sd.GetODE2Coordinates_t()))
-            vol, gap, fn = vol.tolist(), gap.tolist(), fn.tolist()
-            v_dead = self.cc.v_dead
-            based = self._vol_based
-            for k, j in enumerate(self._batch_cups):
-                # sides +1 / -1 of cup j are entries 2k, 2k+1
-                v = vol[2 * k] + vol[2 * k + 1] + v_dead
-                if j not in based:
-                    # first read-out of freshly built lips, 1.5 mm from the surface and open to
-                    # the atmosphere: the chamber is re-based to ambient pressure at the lips'
-                    # own volume (which holds the air column down to the surface, up to 4 cm^3
-                    # for a tilted cup). Before impact-0.5.1 the volume entered relative to this
-                    # read-out, shifted to the reduced cone's rest volume: sealed chambers then
-                    # ran at a third of their volume, and their pressure swung with the lips.
-                    self.pneu.net.reset_chamber(j, v)
-                    based.add(j)
-                res = batch.last_resultants
-                self.cups[j].state.set_lip_readout(gap[2 * k], gap[2 * k + 1], v, fn[2 * k] + fn[2 * k + 1],
-                                                   [(fn[i], res[i, 0], res[i, 2]) for i in (2 * k, 2 * k + 1)])
+        loads = self._lip_loads(mbs)
+        self._S[:, _cup.S_EXT] = 0.0
+        if loads is not None:
+            self._set_lip_readouts(mbs, loads.readout(q, sd.GetODE2Coordinates_t(), t))
         ok = super()._step(mbs, t)
-        if batch is not None:
-            self._lip_suction(mbs, q)
+        if loads is not None:
+            self._lip_suction(mbs, loads, q)
         return ok
 
-    def _lip_suction(self, mbs, q):
+    def _set_lip_readouts(self, mbs, out):
+        """The built cups' lip read-outs into their states (as
+        :meth:`cupmech.model.cup.CupState.set_lip_readout`): edge gaps, chamber volume (both
+        sides and the dead volume), normal force, and per side the normal force, the contact
+        resultant's x-force and moment (rows of ``out``, :meth:`LipLoads.readout`)."""
+        C = _cup
+        vol = out[0::2, 0] + out[1::2, 0] + self.cc.v_dead
+        for k, j in enumerate(self._built):
+            if j not in self._vol_based:
+                # first read-out of freshly built lips, 1.5 mm from the surface and open to
+                # the atmosphere: the chamber is re-based to ambient pressure at the lips'
+                # own volume (which holds the air column down to the surface, up to 4 cm^3
+                # for a tilted cup). Before impact-0.5.1 the volume entered relative to this
+                # read-out, shifted to the reduced cone's rest volume: sealed chambers then
+                # ran at a third of their volume, and their pressure swung with the lips.
+                self.pneu.net.reset_chamber(j, float(vol[k]))
+                self._vol_based.add(j)
+        S = self._S[self._cup_rows]
+        S[:, C.S_EXT] = 1.0
+        S[:, C.S_EXT_GAP0], S[:, C.S_EXT_GAP1] = out[0::2, 1], out[1::2, 1]
+        S[:, C.S_EXT_VOLUME] = vol
+        S[:, C.S_EXT_FN] = out[0::2, 2] + out[1::2, 2]
+        for m in (0, 1):
+            S[:, C.S_EXT_FN0 + 3 * m] = out[m::2, 2]
+            S[:, C.S_EXT_FX0 + 3 * m] = out[m::2, 4]
+            S[:, C.S_EXT_M0 + 3 * m] = out[m::2, 6]
+        self._S[self._cup_rows] = S
+
+    def _lip_suction(self, mbs, loads, q):
         """Suction on the lips: the chamber's vacuum ``dp = p_a - p_c`` presses each lip's outer
-        face toward the chamber (follower pressure, :meth:`LipHandle.set_pressure_difference`),
-        which keeps a sealed lip on the surface while the holder moves. The load is constant over
-        the step, so it is evaluated ``model.solver.full_pressure_lead`` steps ahead (0.5: the
-        middle of the step) with the chamber pressure's rate over the last step
+        face toward the chamber (follower pressure, :meth:`LipLoads.set_pressure`), which keeps a
+        sealed lip on the surface while the holder moves. The load is constant over the step, so
+        it is evaluated ``model.solver.full_pressure_lead`` steps ahead (0.5: the middle of the
+        step) with the chamber pressure's rate over the last step
         (:meth:`_TimedNetwork.predicted_gauges`): applied from the start-of-step pressure, it lags
-        the shut chamber's gas spring and feeds the lip's ringing (geometry/model.toml). The reduced model's
-        suction ``dp pi R_tip^2`` on the holder (applied by the base pre-step) keeps its total:
-        the lips' resultant force and moment are taken off the holder."""
-        gauge = self.pneu.predicted_gauges(self.s.model.solver.full_pressure_lead * self.h)
-        sel, dps, cups = [], [], []
-        for k, j in enumerate(self._batch_cups):
-            dp = -gauge[j] if gauge[j] < 0.0 else 0.0
-            if dp == 0.0 and self._lip_dp[j] == 0.0:
-                continue
-            self._lip_dp[j] = dp
-            sel += [2 * k, 2 * k + 1]
-            dps += [dp, dp]
-            cups.append(j)
-        if not cups:
+        the shut chamber's gas spring and feeds the lip's ringing (geometry/model.toml). The
+        reduced model's suction ``dp pi R_tip^2`` on the holder (applied by the base pre-step)
+        keeps its total: the lips' resultant force and moment are taken off the holder."""
+        gauge = np.asarray(self.pneu.predicted_gauges(self.s.model.solver.full_pressure_lead * self.h))
+        dp = np.repeat(np.maximum(-gauge[self._cup_rows], 0.0), 2)
+        if not (dp.any() or self._lip_dp.any()):
             return
-        res = self._batch.set_pressure_differences(mbs, q, dps, sel)
-        B = self._B
-        for k, j in enumerate(cups):
-            fx, fy, mz = (res[2 * k] + res[2 * k + 1]).tolist()
-            b = B[self.cups[j].body]
-            b[_cup.B_FX] -= fx
-            b[_cup.B_FY] -= fy
-            b[_cup.B_M] -= mz - (b[_cup.B_X] * fy - b[_cup.B_Y] * fx)
+        self._lip_dp = dp
+        res = loads.set_pressure(q, dp)
+        fx, fy, mz = (res[0::2] + res[1::2]).T
+        B, C = self._B, _cup
+        for k, ib in enumerate(self._cup_bodies.tolist()):
+            b = B[ib]
+            b[C.B_FX] -= fx[k]
+            b[C.B_FY] -= fy[k]
+            b[C.B_M] -= mz[k] - (b[C.B_X] * fy[k] - b[C.B_Y] * fx[k])
         self._apply_loads(mbs)
 
     def _pneumatic_dt(self, t: float) -> float:
@@ -364,6 +372,12 @@ class FullImpactModel(ImpactModel):
         tw = _time.perf_counter()
         while True:
             self._pending = []
+            loads = self._lip_loads(mbs)
+            if loads is not None:             # Exudyn's initial accelerations take the lips' loads
+                ini = _exu.exudyn().ConfigurationType.Initial
+                sd = mbs.systemData
+                loads.apply(mbs, sd.GetODE2Coordinates(configuration=ini),
+                            sd.GetODE2Coordinates_t(configuration=ini), t0)
             try:
                 mbs.SolveDynamic(self._settings(t0, t_end), storeSolver=self._store_solver)
             except Exception as exc:  # Exudyn raises on Newton failure at the minimum step
@@ -383,11 +397,6 @@ class FullImpactModel(ImpactModel):
             _exu.restore_state(mbs, snap)
             for b in self.bodies:
                 b.i0 = int(mbs.GetNodeODE2Index(b.node))
-            for pair in self.lips:
-                if pair is not None:
-                    for lp in pair:
-                        lp._finish(mbs)
-            self._batch = None
             if t_end - t0 < 0.5 * self.h:
                 break
         self.record.solve_time = _time.perf_counter() - tw

@@ -105,9 +105,11 @@ chamber, Pappus half-revolution), ``chamber_volume_rate(mbs)`` [m^3/s] (lip, hol
 velocities), ``chamber_state(mbs)`` (volume, rate, seal gap, projected area in one pass: the
 cheap call for a pre-step function), ``projected_area(mbs)`` [m^2], ``tip_position(mbs)``,
 ``readout(mbs, q, qt)`` (volume, seal gap, contact forces from a shared state vector) and, for
-active-set lips, ``update_contact_set(mbs, q, qt, t)`` (post-Newton). :class:`LipBatch` does the
-read-outs, contact-set updates and suction loads of many lips in one vectorised pass (the full
-impact model, :mod:`cupmech.model.impact_full`).
+active-set lips, ``update_contact_set(mbs, q, qt, t)`` (post-Newton). Built with
+``compiled_loads=True``, a lip's foundation, contact, weight and suction are left to
+:class:`cupmech.model.lip_loads.LipLoads`, which evaluates them, the read-outs and the
+contact-set updates of all lips in compiled passes (the full impact model,
+:mod:`cupmech.model.impact_full`).
 Suction: ``set_pressure_difference(mbs, dp)`` loads the lip with ``dp = p_a - p_chamber`` [Pa]
 as a follower pressure on its outer face; the holder carries ``dp (pi R^2 - sum of the two
 sides' projected areas)``. :func:`cupmech.model.pneumatics.simulate_cup_press` is the
@@ -127,7 +129,7 @@ from cupmech.model import _exu
 from cupmech.model._exu import perp, rot2, unit2
 
 __all__ = [
-    "Plane", "LipSection", "LipHandle", "LipBatch", "lip_section", "lip_mount", "add_ancf_lip",
+    "Plane", "LipSection", "LipHandle", "lip_section", "lip_mount", "add_ancf_lip",
     "add_cantilever", "add_plane_contact", "plane_contact_force", "active_set_contact_force",
     "update_contact_states", "STICK_VELOCITY",
     "euler_bernoulli_tip_deflection", "elastica_tip", "winkler_cantilever_tip_deflection",
@@ -712,6 +714,13 @@ class LipHandle:
     _slip: np.ndarray = field(repr=False, default=None)
     _anchor: np.ndarray = field(repr=False, default=None)
     _last_gap: float = field(repr=False, default=-math.inf)   # seal gap of the last readout [m]
+    #: loads left to :class:`cupmech.model.lip_loads.LipLoads` (``compiled_loads``; else None):
+    #: foundation springs ``(element, xi [m], stiffness [N/m], damping [N s/m])``, their
+    #: holder-side points (body coordinates [m]), the springs' body-fixed direction, gravity [m/s^2]
+    foundation_points: list = None
+    foundation_local: list = None
+    foundation_direction: tuple = None
+    gravity: tuple = None
 
     # -- state access ------------------------------------------------------------------
     @property
@@ -1069,192 +1078,6 @@ class LipHandle:
         return float((v1 - v0) / eps)
 
 
-class LipBatch:
-    """Read-outs and contact-set updates of many lip sides in one vectorised pass.
-
-    The impact model reads every lip once per step and updates the contact sets after every
-    Newton solve; doing it lip by lip costs ~0.3 ms of Python per lip side and step (numpy
-    overhead on arrays of a few points), as much as Exudyn's own work for a model with twelve
-    lip sides. All lips of a batch must share the element count, the contact points, the
-    section, the contact law and a fixed or constantly moving :class:`Plane` (no ``motion``
-    callable, no ``marker``). Results equal :meth:`LipHandle.readout` and
-    :meth:`LipHandle.update_contact_set` (tested).
-
-    Parameters
-    ----------
-    mbs : exudyn.MainSystem
-        Assembled system.
-    lips : sequence of LipHandle
-    """
-
-    def __init__(self, mbs, lips):
-        lips = list(lips)
-        if not lips:
-            raise CupmechInputError("LipBatch: needs at least one lip")
-        l0 = lips[0]
-        for lp in lips:
-            if (len(lp.nodes) != len(l0.nodes) or lp.contact_points != l0.contact_points
-                    or lp.plane is not l0.plane or lp.contact_law != l0.contact_law
-                    or lp.active_set != l0.active_set or lp.section != l0.section):
-                raise CupmechInputError("LipBatch: lips must share elements, contact points, section, law and plane")
-        if l0.plane.motion is not None or l0.plane.marker is not None:
-            raise CupmechInputError("LipBatch: the plane must be fixed or move at constant velocity")
-        for lp in lips:
-            lp._finish(mbs)
-        self.lips = lips
-        self.plane = l0.plane
-        self.n_lips = L = len(lips)
-        self.idx = np.stack([lp._idx for lp in lips])                  # (L, n, 4)
-        self.ref = np.stack([lp._ref for lp in lips])                  # (L, n, 4)
-        self.S = l0._interp()                                          # (nc, 2n)
-        self.nc = self.S.shape[0]
-        bidx, bref = [], []
-        for lp in lips:
-            if lp._bidx is None:
-                raise CupmechInputError("LipBatch: lips must be clamped to rigid bodies, not the ground")
-            bidx.append(lp._bidx)
-            bref.append(lp._bref)
-        self.bidx = np.stack(bidx)                                     # (L, 3)
-        self.bref = np.stack(bref)
-        self.apl = np.stack([np.asarray(lp.axis_point_local, dtype=float) for lp in lips])   # (L, 2)
-        self.aal = np.array([lp.axis_angle_local for lp in lips])
-        self.off = l0.contact_offset
-        self.r_root = l0.section.root_radius
-        self.law = l0.contact_law
-        self.active_set = l0.active_set
-        self.connectors = [lp.contact_connectors for lp in lips]
-        self.flags = np.stack([lp._flags for lp in lips])             # (L, nc)
-        self.slip = np.stack([lp._slip for lp in lips])
-        self.anchor = np.stack([lp._anchor for lp in lips])
-        self.last_gap = np.full(L, -np.inf)
-        self.Sd = None
-        #: count stick/slip changes as set changes (Exudyn then repeats the step); False:
-        #: only contact changes, the new friction states act from the next step
-        self.repeat_on_friction = True
-
-    def _points(self, q, qt):
-        nodes = self.ref + q[self.idx]                                # (L, n, 4)
-        rates = qt[self.idx]
-        L, n = nodes.shape[0], nodes.shape[1]
-        x = np.einsum("kj,ljd->lkd", self.S, nodes.reshape(L, 2 * n, 2))
-        xd = np.einsum("kj,ljd->lkd", self.S, rates.reshape(L, 2 * n, 2))
-        return nodes, x, xd
-
-    def _plane(self, t):
-        n = np.asarray(self.plane.normal, dtype=float)
-        vp = np.asarray(self.plane.velocity, dtype=float)
-        return np.asarray(self.plane.point, dtype=float) + vp * t, n, vp
-
-    def readout(self, mbs, q, qt):
-        """Per lip: ``(chamber_volume [m^3], seal_gap [m], normal_force [N],
-        tangential_force [N])`` as arrays (L,), from the system's ODE2 coordinates ``q`` and
-        velocities ``qt`` (numpy arrays)."""
-        t = float(mbs.systemData.GetTime())
-        p, n, vp = self._plane(t)
-        nodes, x, xd = self._points(q, qt)
-        b = self.bref + q[self.bidx]                                  # (L, 3)
-        c, s_ = np.cos(b[:, 2]), np.sin(b[:, 2])
-        a0 = np.stack([b[:, 0] + c * self.apl[:, 0] - s_ * self.apl[:, 1],
-                       b[:, 1] + s_ * self.apl[:, 0] + c * self.apl[:, 1]], axis=1)     # (L, 2)
-        ang = self.aal + b[:, 2]
-        ax = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-        sec = self.lips[0].section
-        if self.Sd is None:
-            self.Sd = _dense_interp(len(self.lips[0].cables), sec.length / len(self.lips[0].cables))
-        L_, n_ = nodes.shape[0], nodes.shape[1]
-        dense = np.einsum("kj,ljd->lkd", self.Sd, nodes.reshape(L_, 2 * n_, 2))
-        vol = _chamber_half_volumes(dense, a0, ax, p, n, self.off, 0.5 * sec.thickness + sec.length)
-        gaps = (x - p) @ n - self.off                                 # (L, nc)
-        gmin = gaps.min(axis=1)
-        self.last_gap = gmin
-        k, d, mu, vr = self.law
-        fns = None
-        if self.active_set:
-            if self.flags.any():
-                _, fns, fts = active_set_contact_force(x, xd, p, n, vp, self.flags, self.slip, self.anchor,
-                                                       stiffness=k, damping=d, mu=mu, stick_stiffness=k,
-                                                       stick_damping=d, offset=self.off)
-                fn, ft = fns.sum(axis=1), fts.sum(axis=1)
-            else:
-                fn = ft = np.zeros(self.n_lips)
-        else:
-            _, fns, fts = plane_contact_force(x, xd, p, n, vp, stiffness=k, damping=d, mu=mu, v_reg=vr,
-                                              offset=self.off)
-            fn, ft = fns.sum(axis=1), fts.sum(axis=1)
-        # per lip: the contact resultant (F_x, F_y, M_z about the origin) [N, N, N m]
-        if fns is None:
-            self.last_resultants = np.zeros((self.n_lips, 3))
-        else:
-            tn = np.array([-n[1], n[0]])
-            fx = fns * n[0] + fts * tn[0]
-            fy = fns * n[1] + fts * tn[1]
-            self.last_resultants = np.stack([fx.sum(axis=1), fy.sum(axis=1),
-                                             (x[:, :, 0] * fy - x[:, :, 1] * fx).sum(axis=1)], axis=1)
-        return vol, gmin, fn, ft
-
-    def set_pressure_differences(self, mbs, q, dp, lips=None) -> np.ndarray:
-        """:meth:`LipHandle.set_pressure_difference` for the lips ``lips`` (indices into the
-        batch; all by default) with ``dp[i]`` [Pa] each, in one pass; returns their resultants
-        ``(F_x, F_y, M_z about the origin)`` as an array (len(lips), 3) [N, N, N m]."""
-        sel = np.arange(self.n_lips) if lips is None else np.asarray(lips, dtype=int)
-        dp = np.asarray(dp, dtype=float)
-        if sel.size == 0:
-            return np.zeros((0, 3))
-        if not np.all(np.isfinite(dp)):
-            raise CupmechInputError("dp: must be finite [Pa]")
-        nodes = self.ref[sel] + q[self.idx[sel]]                     # (k, n, 4)
-        l0 = self.lips[0]
-        h = l0.section.length / len(l0.cables)
-        t = nodes[:, :, 2:]
-        norm = np.maximum(np.hypot(t[:, :, 0], t[:, :, 1]), 1e-300)
-        side = np.array([self.lips[i].side for i in sel], dtype=float)
-        c = (-dp * l0.section.width * h * side)[:, None] / norm       # (k, n)
-        c[:, 0] *= 0.5
-        c[:, -1] *= 0.5
-        fx, fy = -c * t[:, :, 1], c * t[:, :, 0]
-        setp = mbs.SetLoadParameter
-        for k, i in enumerate(sel.tolist()):
-            lp = self.lips[i]
-            for ld, a, b in zip(lp.pressure_loads, fx[k].tolist(), fy[k].tolist()):
-                setp(ld, "loadVector", [a, b, 0.0])
-            lp._dp = float(dp[k])
-        mz = np.einsum("kn,kn->k", nodes[:, :, 0], fy) - np.einsum("kn,kn->k", nodes[:, :, 1], fx)
-        return np.column_stack([fx.sum(axis=1), fy.sum(axis=1), mz])
-
-    def update_contact_sets(self, mbs, q, qt, t) -> int:
-        """Active-set update of all lips' contact points (:func:`update_contact_states`) at
-        time ``t`` [s]; writes the changed connectors and returns the number of state changes.
-        Lips that were >= 1 mm from the plane at the last read-out and have no point in
-        contact are left alone (they cannot touch within one step)."""
-        if not self.active_set:
-            return 0
-        near = (self.last_gap <= _SKIP_GAP) | self.flags.any(axis=1)
-        if not near.any():
-            return 0
-        p, n, vp = self._plane(t)
-        _, x, xd = self._points(q, qt)
-        k, d, mu, _ = self.law
-        a, sg, anc, _ = update_contact_states(x, xd, p, n, vp, self.flags, self.slip, self.anchor,
-                                              stiffness=k, damping=d, mu=mu, stick_stiffness=k,
-                                              stick_damping=d, offset=self.off)
-        keep = ~near
-        a[keep], sg[keep], anc[keep] = self.flags[keep], self.slip[keep], self.anchor[keep]
-        changed = (a != self.flags) | (sg != self.slip)
-        nchg = int(np.count_nonzero(changed))
-        if nchg:
-            setp = mbs.SetObjectParameter
-            for li, ci in zip(*np.nonzero(changed)):
-                co = self.connectors[li][ci]
-                setp(co, "stiffness", [k, float(a[li, ci]), k])
-                setp(co, "damping", [d, float(sg[li, ci]), d])
-                setp(co, "offset", [0.0, 0.0, float(anc[li, ci])])
-        n_contact = int(np.count_nonzero(a != self.flags))
-        self.flags, self.slip, self.anchor = a, sg, anc
-        for i, lp in enumerate(self.lips):       # keep the handles' own view consistent
-            lp._flags, lp._slip, lp._anchor = a[i], sg[i], anc[i]
-        return nchg if self.repeat_on_friction else n_contact
-
-
 #: centre-line samples per ANCF element for the chamber boundary (cubic Hermite interpolation)
 _CHAMBER_SAMPLES = 4
 
@@ -1331,7 +1154,8 @@ def _volumes(poly, a0, ax) -> np.ndarray:
 
 def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, plane: Plane,
                  n_elements: int | None = None, side: int = +1, contact_points_per_element: int | None = None,
-                 foundation: bool = True, active_set: bool = False, gravity=None) -> LipHandle:
+                 foundation: bool = True, active_set: bool = False, gravity=None,
+                 compiled_loads: bool = False) -> LipHandle:
     """Add one ANCF lip side clamped to ``body`` in contact with ``plane`` (see module docstring).
 
     Parameters
@@ -1365,6 +1189,10 @@ def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, pla
     gravity : (2,) array_like, optional
         Gravitational acceleration [m/s^2] on the lip's own mass (mass-proportional load per
         element); none by default (0.4 g per side).
+    compiled_loads : bool
+        Leave the foundation, contact, weight and pressure loads out of ``mbs`` and only record
+        them on the handle, for :class:`cupmech.model.lip_loads.LipLoads` (the same laws in one
+        compiled pass; needs ``active_set`` and a plane fixed or moving at constant velocity).
 
     Returns
     -------
@@ -1389,12 +1217,15 @@ def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, pla
     e_r = side * perp(ax)                       # radial direction (outward) of this side
     axis_point = np.asarray(root_local, dtype=float) - sec.root_radius * e_r
 
+    if compiled_loads and not (active_set and foundation):
+        raise CupmechInputError("compiled_loads: needs active_set=True and the foundation")
+    in_mbs = foundation and not compiled_loads
     cant = add_cantilever(
         mbs, body=body, root_local=root_local, angle_local=angle_local, length=sec.length,
         n_elements=n_el, EI=sec.EI, EA=sec.EA, rho_A=sec.rho_A, bending_damping=beta_d * sec.EI,
         axial_damping=beta_d * sec.EA,
-        foundation_direction_local=e_r if foundation else None,
-        foundation_stiffness=sec.foundation_stiffness if foundation else None,
+        foundation_direction_local=e_r if in_mbs else None,
+        foundation_stiffness=sec.foundation_stiffness if in_mbs else None,
         foundation_points=2, foundation_damping_factor=beta_d)
 
     h = cant.element_length
@@ -1405,6 +1236,21 @@ def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, pla
         if cpe == 2:
             pts.append((e, 0.5 * h))
         pts.append((e, h))
+    handle = dict(body=body, side=side, section=sec, plane=plane, nodes=cant.nodes, cables=cant.cables,
+                  clamp=cant.clamp, contact_points=pts, contact_offset=0.5 * sec.thickness, axis_point_local=axis_point,
+                  axis_angle_local=axis_angle, contact_law=law, active_set=bool(active_set),
+                  _flags=np.zeros(len(pts)), _slip=np.zeros(len(pts)), _anchor=np.zeros(len(pts)))
+    if compiled_loads:
+        if plane.motion is not None or plane.marker is not None:
+            raise CupmechInputError("compiled_loads: the plane must be fixed or move at constant velocity")
+        layout = foundation_layout(n_el, h, sec.foundation_stiffness, 2)
+        d_loc = np.array([math.cos(angle_local), math.sin(angle_local)])
+        root = np.asarray(root_local, dtype=float)
+        return LipHandle(foundation=[], contact_connectors=[],
+                         foundation_points=[(e, xi, kk, beta_d * kk) for e, xi, kk in layout],
+                         foundation_local=[tuple(root + d_loc * (e * h + xi)) for e, xi, _ in layout],
+                         foundation_direction=(float(e_r[0]), float(e_r[1])),
+                         gravity=None if gravity is None else (float(gravity[0]), float(gravity[1])), **handle)
     connectors = []
     for e, xi in pts:
         if xi == h:
@@ -1423,11 +1269,7 @@ def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, pla
             mbs.AddLoad(LoadMassProportional(markerNumber=mbs.AddMarker(MarkerBodyMass(bodyNumber=cb)), loadVector=gv))
     p_loads = [mbs.AddLoad(LoadForceVector(markerNumber=mbs.AddMarker(MarkerNodePosition(nodeNumber=nd)),
                                            loadVector=[0.0, 0.0, 0.0])) for nd in cant.nodes]
-    return LipHandle(pressure_loads=p_loads, body=body, side=side, section=sec, plane=plane, nodes=cant.nodes, cables=cant.cables,
-                     clamp=cant.clamp, foundation=cant.foundation, contact_connectors=connectors,
-                     contact_points=pts, contact_offset=0.5 * sec.thickness, axis_point_local=axis_point,
-                     axis_angle_local=axis_angle, contact_law=law, active_set=bool(active_set),
-                     _flags=np.zeros(len(pts)), _slip=np.zeros(len(pts)), _anchor=np.zeros(len(pts)))
+    return LipHandle(pressure_loads=p_loads, foundation=cant.foundation, contact_connectors=connectors, **handle)
 
 
 # ============================================================================= closed forms

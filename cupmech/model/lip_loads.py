@@ -1,0 +1,755 @@
+r"""The ANCF lips' loads of the full impact model in one compiled pass per Newton residual.
+
+Each ANCF lip side of :func:`cupmech.model.lip.add_ancf_lip` carries, besides its cables and
+clamp, three kinds of load: the hoop (Winkler) foundation, 2 springs per element between the
+holder and the cable; the active-set penalty/Coulomb contact with the surface at the contact
+points; the chamber vacuum's follower pressure and the lip's weight, constant over a step. As
+Exudyn items (``ObjectConnectorLinearSpringDamper``, ``ObjectConnectorCartesianSpringDamper``
+with a symbolic user function, ``LoadForceVector``, ``LoadMassProportional``) the twelve lip
+sides of an MD-Gripper impact are ~600 items that cost 85 % of each residual (measured 500 of
+570 us) and, through their numerical Jacobians (the symbolic contact law and the foundation
+springs have no analytic one), 80 % of each Jacobian.
+
+:class:`LipLoads` evaluates the same laws for all lips of a system in compiled kernels and hands
+them to Exudyn as the ``forceVector`` of one ``ObjectGenericODE2`` on the holders' and lips'
+nodes, set before every Newton residual (``MainSystem.SetPreNewtonResidualUserFunction``, which
+Exudyn provides for loads that depend on the Newton iterate), with their analytic Jacobian as
+the object's ``jacobianUserFunction`` (without it Exudyn differentiates the object numerically,
+one residual per coordinate; ``SetSystemJacobianUserFunction`` would add the same terms but
+leave that differentiation in place). The residual is the same function of the state as with
+the Exudyn items (``tests/test_lip_beam.py`` compares both term by term), so the converged
+steps are the same to the Newton tolerance; only the Newton path differs (an exact instead of a
+finite-difference Jacobian).
+
+Laws (as the Exudyn items; see :mod:`cupmech.model.lip`)
+    * foundation spring ``g`` of a lip: holder point ``x_0 = x_b + R p_g`` (``p_g`` in the
+      holder frame), cable point ``x_1 = S_g q_e`` (cubic Hermite weights ``S_g`` of its element
+      ``e``), axis ``a = R e_r``; ``u = a.(x_1 - x_0)``, ``w = a.(v_1 - v_0)`` with the holder
+      point's velocity ``v_0 = v_b + omega perp(R p_g)``; force ``F = k u + c w`` pulls the cable
+      point by ``-a F`` and the holder point by ``+a F`` (``LinearSpringDamper``, axis in
+      marker 0);
+    * contact point ``k``: ``x = S_k q``, with the frozen state (contact ``a``, slip ``s``,
+      anchor ``x_a``) ``F_n = a (k_c p + d_c p_dot)``, stick ``F_t = -(k_t (x_t - x_a) + d_t
+      v_t)``, slip ``F_t = -s mu F_n`` (:func:`cupmech.model.lip.active_set_contact_force`), on
+      a plane fixed or moving at constant velocity;
+    * pressure and weight: nodal forces set once per step (``set_pressure``), and the
+      mass-proportional weight ``int rho A S^T g dx`` of each element.
+
+Everything is float64 arrays indexed by lip (``L``), node (``n = elements + 1``), foundation
+point (``ng``) and contact point (``nc``); the kernels run as Python without Numba.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cupmech.errors import CupmechInputError
+from cupmech.model._jit import njit
+
+__all__ = ["LipLoads", "element_weight_integrals"]
+
+#: contact-law vector entries: normal penalty [N/m], damping [N s/m], mu [1], stick spring
+#: [N/m], stick damper [N s/m], contact offset [m]
+(W_K, W_D, W_MU, W_KT, W_DT, W_OFF) = range(6)
+#: plane vector entries: point (x, y) at t = 0 [m], unit normal (x, y), velocity (x, y) [m/s]
+(P_X, P_Y, P_NX, P_NY, P_VX, P_VY) = range(6)
+
+
+def element_weight_integrals(h: float) -> np.ndarray:
+    """``int_0^h S_i dx`` of the four Hermite weights (exact): the element's mass-proportional
+    load per unit mass per length and acceleration, ``(h/2, h^2/12, h/2, -h^2/12)``."""
+    return np.array([0.5 * h, h * h / 12.0, 0.5 * h, -h * h / 12.0])
+
+
+# ============================================================================= kernels: state
+@njit
+def _holder(q, v, bidx, bref, l, out):
+    """Holder pose and rate of lip ``l``: ``out = (x, y, theta, vx, vy, omega)``."""
+    for i in range(3):
+        out[i] = bref[l, i] + q[bidx[l, i]]
+        out[3 + i] = v[bidx[l, i]]
+
+
+@njit
+def _element_point(q, v, idx, ref, l, e, w, out):
+    """Position and velocity ``out = (x, y, vx, vy)`` of the point with Hermite weights ``w``
+    on element ``e`` of lip ``l``."""
+    out[:] = 0.0
+    for a in range(2):                      # node e, e + 1
+        for b in range(2):                  # position, slope
+            wk = w[2 * a + b]
+            for d in range(2):
+                j = idx[l, e + a, 2 * b + d]
+                out[d] += wk * (ref[l, e + a, 2 * b + d] + q[j])
+                out[2 + d] += wk * v[j]
+
+
+@njit
+def _contact_point(q, v, idx, ref, S, l, k, out):
+    """Position and velocity ``out = (x, y, vx, vy)`` of contact point ``k`` of lip ``l``
+    (weights ``S[k]`` over the (position, slope) pairs of the nodes)."""
+    out[:] = 0.0
+    for jp in range(S.shape[1]):
+        wk = S[k, jp]
+        if wk != 0.0:
+            node, b = jp // 2, jp % 2
+            for d in range(2):
+                j = idx[l, node, 2 * b + d]
+                out[d] += wk * (ref[l, node, 2 * b + d] + q[j])
+                out[2 + d] += wk * v[j]
+
+
+# ============================================================================= kernels: forces
+@njit
+def _foundation_terms(hb, pt, p, e, k, c):
+    """One foundation spring: ``(F, ax, ay, gamma, ux, uy, Rpx, Rpy)`` -- its force ``F`` [N],
+    axis ``a``, holder-angle lever ``gamma = perp(R p).a``, the relative position ``x_1 - x_0``
+    and the holder point's arm ``R p`` (holder ``hb``, cable point ``pt``, holder-frame point
+    ``p``, radial direction ``e``)."""
+    cs, sn = math.cos(hb[2]), math.sin(hb[2])
+    rpx, rpy = cs * p[0] - sn * p[1], sn * p[0] + cs * p[1]
+    ax, ay = cs * e[0] - sn * e[1], sn * e[0] + cs * e[1]
+    dx, dy = pt[0] - hb[0] - rpx, pt[1] - hb[1] - rpy
+    dvx = pt[2] - hb[3] + hb[5] * rpy
+    dvy = pt[3] - hb[4] - hb[5] * rpx
+    f = k * (ax * dx + ay * dy) + c * (ax * dvx + ay * dvy)
+    gamma = -rpy * ax + rpx * ay
+    return f, ax, ay, gamma, dx, dy, rpx, rpy
+
+
+@njit
+def _foundation_forces(q, v, idx, ref, bidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, hb, pt, lidx, lbidx,
+                       l, F):
+    """Add lip ``l``'s foundation springs to the generalized forces ``F`` (local indices)."""
+    for g in range(fnd_el.shape[0]):
+        e = fnd_el[g]
+        _element_point(q, v, idx, ref, l, e, fnd_w[g], pt)
+        f, ax, ay, gamma, _, _, _, _ = _foundation_terms(hb, pt, fnd_p[l, g], fnd_e[l], fnd_k[g], fnd_c[g])
+        for a in range(2):
+            for b in range(2):
+                wk = fnd_w[g, 2 * a + b]
+                F[lidx[l, e + a, 2 * b]] -= wk * ax * f
+                F[lidx[l, e + a, 2 * b + 1]] -= wk * ay * f
+        F[lbidx[l, 0]] += ax * f
+        F[lbidx[l, 1]] += ay * f
+        F[lbidx[l, 2]] += gamma * f
+
+
+@njit
+def _contact_law(pt, pl, t, law, a, sg, anc):
+    """Active-set contact force ``(fn, ft)`` [N] of a point ``pt = (x, y, vx, vy)``."""
+    nx, ny = pl[P_NX], pl[P_NY]
+    rx = pt[0] - (pl[P_X] + pl[P_VX] * t)
+    ry = pt[1] - (pl[P_Y] + pl[P_VY] * t)
+    wx, wy = pt[2] - pl[P_VX], pt[3] - pl[P_VY]
+    fn = a * (law[W_K] * (law[W_OFF] - (nx * rx + ny * ry)) - law[W_D] * (nx * wx + ny * wy))
+    xt, vt = -ny * rx + nx * ry, -ny * wx + nx * wy
+    stick = a * (1.0 - abs(sg))
+    ft = -stick * (law[W_KT] * (xt - anc) + law[W_DT] * vt) - sg * law[W_MU] * fn
+    return fn, ft
+
+
+@njit
+def _contact_forces(q, v, idx, ref, S, pl, t, law, flags, slip, anchor, pt, lidx, l, F):
+    """Add lip ``l``'s contact forces (points in contact only) to ``F`` (local indices)."""
+    nx, ny = pl[P_NX], pl[P_NY]
+    for k in range(S.shape[0]):
+        if flags[l, k] == 0.0:
+            continue
+        _contact_point(q, v, idx, ref, S, l, k, pt)
+        fn, ft = _contact_law(pt, pl, t, law, flags[l, k], slip[l, k], anchor[l, k])
+        fx, fy = nx * fn - ny * ft, ny * fn + nx * ft
+        for jp in range(S.shape[1]):
+            wk = S[k, jp]
+            if wk != 0.0:
+                node, b = jp // 2, jp % 2
+                F[lidx[l, node, 2 * b]] += wk * fx
+                F[lidx[l, node, 2 * b + 1]] += wk * fy
+
+
+@njit
+def lip_forces(q, v, t, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e,
+               S, pl, law, flags, slip, anchor, f_grav, f_press, F):
+    """Generalized forces ``F`` (the ``ObjectGenericODE2``'s local vector) of all lips at the
+    state ``q``, ``v`` (system ODE2 coordinates and velocities) and time ``t`` [s]: the
+    step's constant nodal loads (weight ``f_grav`` (L, n, 4), pressure ``f_press`` (L, n, 2)),
+    the foundation and the contact."""
+    F[:] = 0.0
+    hb = np.empty(6)
+    pt = np.empty(4)
+    for l in range(idx.shape[0]):
+        for i in range(idx.shape[1]):
+            for c in range(4):
+                F[lidx[l, i, c]] += f_grav[l, i, c]
+            F[lidx[l, i, 0]] += f_press[l, i, 0]
+            F[lidx[l, i, 1]] += f_press[l, i, 1]
+        _holder(q, v, bidx, bref, l, hb)
+        _foundation_forces(q, v, idx, ref, bidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, hb, pt, lidx, lbidx,
+                           l, F)
+        _contact_forces(q, v, idx, ref, S, pl, t, law, flags, slip, anchor, pt, lidx, l, F)
+
+
+# ============================================================================= kernels: Jacobian
+@njit
+def _put(T, n, r, c, x):
+    T[n, 0], T[n, 1], T[n, 2] = r, c, x
+    return n + 1
+
+
+@njit
+def _foundation_jacobian(q, v, idx, ref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, hb, pt, l, fq,
+                         fv, dof, vec, gq, gv, dvec, T, n):
+    """Append lip ``l``'s foundation Jacobian ``fq dQ/dq + fv dQ/dv`` as triplets (indices
+    ``lidx``, ``lbidx``); the 11 coordinates of a spring are its element's 8 and the holder's 3."""
+    for g in range(fnd_el.shape[0]):
+        e = fnd_el[g]
+        _element_point(q, v, idx, ref, l, e, fnd_w[g], pt)
+        k, c = fnd_k[g], fnd_c[g]
+        f, ax, ay, gamma, dx, dy, rpx, rpy = _foundation_terms(hb, pt, fnd_p[l, g], fnd_e[l], k, c)
+        dvx = pt[2] - hb[3] + hb[5] * rpy
+        dvy = pt[3] - hb[4] - hb[5] * rpx
+        for a in range(2):
+            for b in range(2):
+                wk = fnd_w[g, 2 * a + b]
+                m = 2 * (2 * a + b)
+                dof[m], dof[m + 1] = lidx[l, e + a, 2 * b], lidx[l, e + a, 2 * b + 1]
+                vec[m], vec[m + 1] = -wk * ax, -wk * ay
+                gq[m], gq[m + 1] = k * wk * ax, k * wk * ay
+                gv[m], gv[m + 1] = c * wk * ax, c * wk * ay
+                dvec[m], dvec[m + 1] = wk * ay, -wk * ax          # d(-wk a)/dtheta = -wk perp(a)
+        dof[8], dof[9], dof[10] = lbidx[l, 0], lbidx[l, 1], lbidx[l, 2]
+        vec[8], vec[9], vec[10] = ax, ay, gamma
+        # dF/dtheta: the axis turns (perp(a)), and so do the holder point (perp(R p)) and its
+        # velocity (-omega R p)
+        dth = k * (-ay * dx + ax * dy - gamma) + c * (-ay * dvx + ax * dvy + hb[5] * (ax * rpx + ay * rpy))
+        gq[8], gq[9], gq[10] = -k * ax, -k * ay, dth
+        gv[8], gv[9], gv[10] = -c * ax, -c * ay, -c * gamma
+        dvec[8], dvec[9], dvec[10] = -ay, ax, 0.0
+        for i in range(11):
+            for j in range(11):
+                x = fq * vec[i] * gq[j] + fv * vec[i] * gv[j]
+                if j == 10:
+                    x += fq * dvec[i] * f
+                n = _put(T, n, dof[i], dof[j], x)
+    return n
+
+
+@njit
+def _contact_jacobian(S, pl, law, flags, slip, lidx, l, fq, fv, T, n):
+    """Append lip ``l``'s contact Jacobian (points in contact only) as triplets (indices ``lidx``)."""
+    nx, ny = pl[P_NX], pl[P_NY]
+    tx, ty = -ny, nx
+    k, d, mu, kt, dt = law[W_K], law[W_D], law[W_MU], law[W_KT], law[W_DT]
+    for p in range(S.shape[0]):
+        a = flags[l, p]
+        if a == 0.0:
+            continue
+        sg = slip[l, p]
+        st = a * (1.0 - abs(sg))
+        # d(force)/d(x) and d(force)/d(v) of the point, 2 x 2: n (x) dfn + tau (x) dft
+        gn_q, gn_v = -a * k, -a * d                     # along n
+        kq = np.empty((2, 2))
+        for r in range(2):
+            nr = nx if r == 0 else ny
+            tr = tx if r == 0 else ty
+            for s in range(2):
+                ns = nx if s == 0 else ny
+                ts = tx if s == 0 else ty
+                dfn_q, dfn_v = gn_q * ns, gn_v * ns
+                dft_q = -st * kt * ts - sg * mu * dfn_q
+                dft_v = -st * dt * ts - sg * mu * dfn_v
+                kq[r, s] = fq * (nr * dfn_q + tr * dft_q) + fv * (nr * dfn_v + tr * dft_v)
+        for ip in range(S.shape[1]):
+            wi = S[p, ip]
+            if wi == 0.0:
+                continue
+            for jp in range(S.shape[1]):
+                wj = S[p, jp]
+                if wj == 0.0:
+                    continue
+                for r in range(2):
+                    for s in range(2):
+                        n = _put(T, n, lidx[l, ip // 2, 2 * (ip % 2) + r], lidx[l, jp // 2, 2 * (jp % 2) + s],
+                                 wi * wj * kq[r, s])
+    return n
+
+
+@njit
+def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, S,
+                 pl, law, flags, slip, T):
+    """Triplets ``(row, column, value)`` (the loads object's local indices ``lidx``, ``lbidx``)
+    of ``fq dQ/dq + fv dQ/dv`` of all lips' foundation and contact forces ``Q`` into ``T``;
+    returns their number."""
+    hb = np.empty(6)
+    pt = np.empty(4)
+    dof = np.empty(11, dtype=np.int64)
+    vec, gq, gv, dvec = np.empty(11), np.empty(11), np.empty(11), np.empty(11)
+    n = 0
+    for l in range(idx.shape[0]):
+        _holder(q, v, bidx, bref, l, hb)
+        n = _foundation_jacobian(q, v, idx, ref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, hb, pt, l,
+                                 fq, fv, dof, vec, gq, gv, dvec, T, n)
+        n = _contact_jacobian(S, pl, law, flags, slip, lidx, l, fq, fv, T, n)
+    return n
+
+
+# ============================================================================= kernels: contact set
+@njit
+def _point_update(pt, pl, t, law, a0, s0, anc0, v_stick):
+    """New active-set state ``(a, s, anchor)`` of one point from a converged state
+    (:func:`cupmech.model.lip.update_contact_states`, one point)."""
+    nx, ny = pl[P_NX], pl[P_NY]
+    rx = pt[0] - (pl[P_X] + pl[P_VX] * t)
+    ry = pt[1] - (pl[P_Y] + pl[P_VY] * t)
+    wx, wy = pt[2] - pl[P_VX], pt[3] - pl[P_VY]
+    xt, vt = -ny * rx + nx * ry, -ny * wx + nx * wy
+    pen = law[W_OFF] - (nx * rx + ny * ry)
+    fn_lin = law[W_K] * pen - law[W_D] * (nx * wx + ny * wy)
+    a = 1.0 if (pen > 0.0 and fn_lin > 0.0) else 0.0
+    sg = s0 if a > 0.0 else 0.0
+    anc = anc0
+    new = a > 0.0 and a0 <= 0.0
+    if new:
+        anc, sg = xt, 0.0
+    cont = a > 0.0 and a0 > 0.0
+    fn = fn_lin if fn_lin > 0.0 else 0.0
+    spring = law[W_KT] * (xt - anc) + law[W_DT] * vt
+    if ((cont and s0 == 0.0) or new) and abs(spring) > law[W_MU] * fn:
+        sg = 1.0 if spring > 0.0 else (-1.0 if spring < 0.0 else 0.0)
+    if cont and s0 != 0.0 and s0 * vt < v_stick:
+        anc = xt - s0 * law[W_MU] * fn / law[W_KT]
+        sg = 0.0
+    return a, sg, anc
+
+
+@njit
+def update_contact_sets(q, v, t, idx, ref, S, pl, law, flags, slip, anchor, last_gap, skip_gap, v_stick,
+                        count_friction):
+    """Active-set update of all lips' contact points after a Newton solve (in place); a lip
+    ``skip_gap`` [m] or more from the plane at the last read-out with no point in contact is
+    left alone. Returns the number of points whose contact flag changed (and, with
+    ``count_friction``, whose stick/slip state changed)."""
+    pt = np.empty(4)
+    n_contact = n_any = 0
+    for l in range(idx.shape[0]):
+        near = last_gap[l] <= skip_gap
+        for k in range(S.shape[0]):
+            if flags[l, k] != 0.0:
+                near = True
+        if not near:
+            continue
+        for k in range(S.shape[0]):
+            _contact_point(q, v, idx, ref, S, l, k, pt)
+            a, sg, anc = _point_update(pt, pl, t, law, flags[l, k], slip[l, k], anchor[l, k], v_stick)
+            if a != flags[l, k]:
+                n_contact += 1
+            if a != flags[l, k] or sg != slip[l, k]:
+                n_any += 1
+            flags[l, k], slip[l, k], anchor[l, k] = a, sg, anc
+    return n_any if count_friction else n_contact
+
+
+# ============================================================================= kernels: read-out
+@njit
+def _poly_volume(px, py, m, a0x, a0y, axx, axy):
+    """pi * first moment about the axis (a0, ax) of the closed polygon ``(px, py)[:m]`` (Pappus,
+    half a revolution; :func:`cupmech.model.lip._volumes`)."""
+    acc = 0.0
+    r_first = z_first = r_prev = z_prev = 0.0
+    for i in range(m):
+        dx, dy = px[i] - a0x, py[i] - a0y
+        r = abs(dy * axx - dx * axy)
+        z = dx * axx + dy * axy
+        if i == 0:
+            r_first, z_first = r, z
+        else:
+            acc += (r_prev + r) * (r_prev * z - r * z_prev)
+        r_prev, z_prev = r, z
+    acc += (r_prev + r_first) * (r_prev * z_first - r_first * z_prev)
+    return math.pi * abs(acc) / 6.0
+
+
+@njit
+def _seal_closure(sx, sy, m, p, n, off):
+    """Where the chamber boundary leaves the lip (:func:`cupmech.model.lip._chamber_half_volumes`):
+    ``(first, xs, ys)``, the first sample whose outer face reaches the plane (interpolated
+    between it and the one before), or the sample nearest the plane if none does."""
+    first, kmin = -1, 0
+    gmin = math.inf
+    g_prev = g_lo = g_first = 0.0
+    for i in range(m):
+        g = (sx[i] - p[0]) * n[0] + (sy[i] - p[1]) * n[1] - off
+        if first < 0 and g <= 0.0:
+            first, g_lo, g_first = i, g_prev, g
+        if g < gmin:
+            gmin, kmin = g, i
+        g_prev = g
+    lam = 1.0
+    if first < 0:
+        first = kmin
+    elif first > 0:
+        lam = g_lo / (g_lo - g_first)          # g_lo > 0 >= g_first
+    lam = min(max(lam, 0.0), 1.0)
+    lo = max(first - 1, 0)
+    return first, sx[lo] + lam * (sx[first] - sx[lo]), sy[lo] + lam * (sy[first] - sy[lo])
+
+
+@njit
+def _half_volume(sx, sy, m, a0, ax, p, n, off, cap_height, px, py):
+    """Half chamber volume [m^3] of one lip side with centre-line samples ``(sx, sy)[:m]`` from
+    the root to the edge (:func:`cupmech.model.lip._chamber_half_volumes` for one lip; ``px``,
+    ``py``: work arrays of length m + 3)."""
+    first, xs, ys = _seal_closure(sx, sy, m, p, n, off)
+    px[0], py[0] = a0[0], a0[1]
+    for i in range(m):
+        if i < first:
+            px[1 + i], py[1 + i] = sx[i], sy[i]
+        else:
+            px[1 + i], py[1 + i] = xs, ys
+    an = ax[0] * n[0] + ax[1] * n[1]
+    d = (p[0] - a0[0]) * n[0] + (p[1] - a0[1]) * n[1]
+    use = abs(an) > 0.1 and d / an > 0.0
+    if use:
+        h = (xs - p[0]) * n[0] + (ys - p[1]) * n[1]
+        px[m + 1], py[m + 1] = xs - h * n[0], ys - h * n[1]
+        px[m + 2], py[m + 2] = a0[0] + d / an * ax[0], a0[1] + d / an * ax[1]
+    else:
+        s = (xs - a0[0]) * ax[0] + (ys - a0[1]) * ax[1]
+        px[m + 1], py[m + 1] = a0[0] + s * ax[0], a0[1] + s * ax[1]
+        px[m + 2], py[m + 2] = px[m + 1], py[m + 1]
+    v = _poly_volume(px, py, m + 3, a0[0], a0[1], ax[0], ax[1])
+    # the cap: the lip to its edge, then perpendicular to the axis, plus a cylinder under the mouth
+    for i in range(m):
+        px[1 + i], py[1 + i] = sx[i], sy[i]
+    ex, ey = sx[m - 1] - a0[0], sy[m - 1] - a0[1]
+    s = ex * ax[0] + ey * ax[1]
+    px[m + 1], py[m + 1] = a0[0] + s * ax[0], a0[1] + s * ax[1]
+    r_edge = abs(ex * -ax[1] + ey * ax[0])
+    cap = _poly_volume(px, py, m + 2, a0[0], a0[1], ax[0], ax[1]) + 0.5 * math.pi * r_edge**2 * cap_height
+    return min(v, cap)
+
+
+@njit
+def _axis(hb, apl, aal, l, a0, ax):
+    """Cup-axis point ``a0`` and direction ``ax`` of lip ``l`` from its holder pose ``hb``."""
+    cs, sn = math.cos(hb[2]), math.sin(hb[2])
+    a0[0] = hb[0] + cs * apl[l, 0] - sn * apl[l, 1]
+    a0[1] = hb[1] + sn * apl[l, 0] + cs * apl[l, 1]
+    ax[0], ax[1] = math.cos(aal[l] + hb[2]), math.sin(aal[l] + hb[2])
+
+
+@njit
+def _centre_line(q, idx, ref, Sd, l, sx, sy):
+    """Centre-line samples ``(sx, sy)`` of lip ``l`` (weights ``Sd`` over the node pairs)."""
+    for i in range(Sd.shape[0]):
+        x = y = 0.0
+        for jp in range(Sd.shape[1]):
+            wk = Sd[i, jp]
+            if wk != 0.0:
+                node, b = jp // 2, jp % 2
+                x += wk * (ref[l, node, 2 * b] + q[idx[l, node, 2 * b]])
+                y += wk * (ref[l, node, 2 * b + 1] + q[idx[l, node, 2 * b + 1]])
+        sx[i], sy[i] = x, y
+
+
+@njit
+def _contact_readout(q, v, idx, ref, S, pl, t, law, flags, slip, anchor, l, pt, out):
+    """Seal gap and contact resultants of lip ``l`` into ``out[1:7]``: the smallest outer-face gap
+    [m], the normal and tangential force [N] and the resultant ``(F_x, F_y, M_z)`` about the
+    origin [N, N, N m]."""
+    nx, ny = pl[P_NX], pl[P_NY]
+    px, py = pl[P_X] + pl[P_VX] * t, pl[P_Y] + pl[P_VY] * t
+    gmin = math.inf
+    fn_s = ft_s = fx_s = fy_s = mz = 0.0
+    for k in range(S.shape[0]):
+        _contact_point(q, v, idx, ref, S, l, k, pt)
+        g = (pt[0] - px) * nx + (pt[1] - py) * ny - law[W_OFF]
+        if g < gmin:
+            gmin = g
+        if flags[l, k] != 0.0:
+            fn, ft = _contact_law(pt, pl, t, law, flags[l, k], slip[l, k], anchor[l, k])
+            fx, fy = nx * fn - ny * ft, ny * fn + nx * ft
+            fn_s += fn
+            ft_s += ft
+            fx_s += fx
+            fy_s += fy
+            mz += pt[0] * fy - pt[1] * fx
+    out[l, 1], out[l, 2], out[l, 3], out[l, 4], out[l, 5], out[l, 6] = gmin, fn_s, ft_s, fx_s, fy_s, mz
+
+
+@njit
+def lip_readout(q, v, t, idx, ref, bidx, bref, apl, aal, Sd, S, pl, law, flags, slip, anchor, cap_height,
+                out, last_gap):
+    """Per lip (rows of ``out``): half chamber volume [m^3], seal gap [m], normal and tangential
+    contact force [N], contact resultant ``(F_x, F_y, M_z)`` [N, N, N m]; the seal gaps are also
+    kept in ``last_gap`` (the contact-set update skips lips far from the plane)."""
+    m = Sd.shape[0]
+    hb, pt = np.empty(6), np.empty(4)
+    a0, ax = np.empty(2), np.empty(2)
+    sx, sy = np.empty(m), np.empty(m)
+    wx, wy = np.empty(m + 3), np.empty(m + 3)
+    p = np.empty(2)
+    p[0], p[1] = pl[P_X] + pl[P_VX] * t, pl[P_Y] + pl[P_VY] * t
+    nrm = pl[P_NX:P_NY + 1]
+    for l in range(idx.shape[0]):
+        _holder(q, v, bidx, bref, l, hb)
+        _axis(hb, apl, aal, l, a0, ax)
+        _centre_line(q, idx, ref, Sd, l, sx, sy)
+        out[l, 0] = _half_volume(sx, sy, m, a0, ax, p, nrm, law[W_OFF], cap_height, wx, wy)
+        _contact_readout(q, v, idx, ref, S, pl, t, law, flags, slip, anchor, l, pt, out)
+        last_gap[l] = out[l, 1]
+
+
+# ============================================================================= kernels: suction
+@njit
+def pressure_loads(q, idx, ref, side, dp, width, h, f_press, res):
+    """Follower pressure ``dp[l]`` [Pa] on each lip's outer face
+    (:meth:`cupmech.model.lip.LipHandle.set_pressure_difference`): nodal forces
+    ``-dp b h side perp(t)/|t|`` (half at the root and the edge) into ``f_press[l]``, their
+    resultant ``(F_x, F_y, M_z about the origin)`` into ``res[l]``."""
+    n = idx.shape[1]
+    for l in range(idx.shape[0]):
+        fxs = fys = mz = 0.0
+        for i in range(n):
+            tx = ref[l, i, 2] + q[idx[l, i, 2]]
+            ty = ref[l, i, 3] + q[idx[l, i, 3]]
+            norm = max(math.hypot(tx, ty), 1e-300)
+            c = -dp[l] * width * h * side[l] / norm
+            if i == 0 or i == n - 1:
+                c *= 0.5                      # the root's half goes through the clamp
+            fx, fy = c * -ty, c * tx
+            f_press[l, i, 0], f_press[l, i, 1] = fx, fy
+            fxs += fx
+            fys += fy
+            mz += (ref[l, i, 0] + q[idx[l, i, 0]]) * fy - (ref[l, i, 1] + q[idx[l, i, 1]]) * fx
+        res[l, 0], res[l, 1], res[l, 2] = fxs, fys, mz
+
+
+# ============================================================================= the loads object
+class LipLoads:
+    """The foundation, contact, suction and weight of ANCF lips built with
+    ``add_ancf_lip(..., compiled_loads=True)``, as one ``ObjectGenericODE2`` of ``mbs`` (see the
+    module docstring). All lips must share the element count, contact points, section, contact
+    law and a plane fixed or moving at constant velocity, and be clamped to rigid 2D bodies.
+
+    Use: :meth:`add` the lips before ``mbs.Assemble()`` (again for lips built later, before the
+    re-assembly), :meth:`finish` after it; then Exudyn calls :meth:`pre_newton` before every
+    Newton residual and :meth:`jacobian` with every Jacobian. The caller updates the contact
+    sets after each Newton solve (:meth:`update_contact_sets`, a post-Newton function) and may
+    read the lips (:meth:`readout`) and load them with the chamber vacuum
+    (:meth:`set_pressure`) in a pre-step function. Before a solve starts, :meth:`apply` sets the
+    loads of the initial state (Exudyn's initial accelerations use them).
+
+    Attributes
+    ----------
+    lips : list of LipHandle
+    count_friction : bool
+        :meth:`update_contact_sets` counts stick/slip changes as changes (Exudyn then repeats
+        the step), not only contact changes.
+    """
+
+    def __init__(self):
+        self.lips = []
+        self.obj = None
+        self.count_friction = True
+        self._ready = False
+
+    # -- building ----------------------------------------------------------------------------
+    def add(self, mbs, lips) -> None:
+        """Take over ``lips`` (LipHandles of ``add_ancf_lip(..., compiled_loads=True)``) and put
+        their nodes and holders on the loads object (created at the first call); before
+        ``mbs.Assemble()``."""
+        from exudyn.itemInterface import ObjectGenericODE2
+
+        lips = list(lips)
+        for lp in lips:
+            if lp.foundation_points is None:
+                raise CupmechInputError("LipLoads: lips must be built with compiled_loads=True")
+            self._check_compatible(lp)
+        self.lips += lips
+        self._holders = list(dict.fromkeys(_body_node(mbs, lp.body) for lp in self.lips))
+        nodes = self._holders + [nd for lp in self.lips for nd in lp.nodes]
+        n = 3 * len(self._holders) + 4 * sum(len(lp.nodes) for lp in self.lips)
+        from cupmech.model._exu import zero_sparse_matrix
+
+        if self.obj is None:
+            self.obj = int(mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, massMatrix=zero_sparse_matrix(n),
+                                                           forceVector=[0.0] * n, jacobianUserFunction=self.jacobian)))
+            mbs.SetPreNewtonResidualUserFunction(self.pre_newton)
+        else:
+            mbs.SetObjectParameter(self.obj, "nodeNumbers", nodes)
+            mbs.SetObjectParameter(self.obj, "massMatrix", zero_sparse_matrix(n))
+            mbs.SetObjectParameter(self.obj, "forceVector", [0.0] * n)
+        self._grow_states(len(lips))
+        self._ready = False
+
+    def _check_compatible(self, lp) -> None:
+        if lp.plane.motion is not None or lp.plane.marker is not None:
+            raise CupmechInputError("LipLoads: the plane must be fixed or move at constant velocity")
+        l0 = self.lips[0] if self.lips else lp
+        if (len(lp.nodes) != len(l0.nodes) or lp.contact_points != l0.contact_points or lp.plane != l0.plane
+                or lp.contact_law != l0.contact_law or lp.section != l0.section or not lp.active_set
+                or lp.foundation_points != l0.foundation_points):
+            raise CupmechInputError("LipLoads: lips must share elements, contact points, section, law and plane "
+                                    "and be in active-set form")
+
+    def _grow_states(self, k: int) -> None:
+        """Extend the per-lip state arrays by ``k`` new lips (old rows kept)."""
+        L, l0 = len(self.lips), self.lips[0]
+        nc, n = len(l0.contact_points), len(l0.nodes)
+        old = L - k
+        for name, shape in (("flags", (nc,)), ("slip", (nc,)), ("anchor", (nc,)), ("f_press", (n, 2)),
+                            ("f_grav", (n, 4))):
+            a = np.zeros((L,) + shape)
+            if old:
+                a[:old] = getattr(self, name)
+            setattr(self, name, a)
+        last = np.full(L, -np.inf)
+        if old:
+            last[:old] = self.last_gap
+        self.last_gap = last
+        for i, lp in enumerate(self.lips[old:], start=old):
+            self.f_grav[i] = _weight_loads(lp)
+            self.flags[i], self.slip[i], self.anchor[i] = lp._flags, lp._slip, lp._anchor
+        for i, lp in enumerate(self.lips):          # the handles view the states
+            lp._flags, lp._slip, lp._anchor = self.flags[i], self.slip[i], self.anchor[i]
+
+    def finish(self, mbs) -> None:
+        """Index arrays of the assembled system (call after every ``mbs.Assemble()``)."""
+        from cupmech.model.lip import _dense_interp, hermite_weights
+
+        lips = self.lips
+        for lp in lips:
+            lp._finish(mbs)
+        l0 = lips[0]
+        self.idx = np.stack([lp._idx for lp in lips]).astype(np.int64)
+        self.ref = np.stack([lp._ref for lp in lips])
+        self.bidx = np.stack([lp._bidx for lp in lips]).astype(np.int64)
+        self.bref = np.stack([lp._bref for lp in lips])
+        hpos = {nd: 3 * i for i, nd in enumerate(self._holders)}
+        self.lbidx = np.array([[hpos[_body_node(mbs, lp.body)] + c for c in range(3)] for lp in lips], dtype=np.int64)
+        n = len(l0.nodes)
+        base = 3 * len(self._holders)
+        self.lidx = (base + np.arange(len(lips) * n * 4, dtype=np.int64)).reshape(len(lips), n, 4)
+        fp = np.array(l0.foundation_points, dtype=float)          # (ng, 4): element, xi, k, c
+        h = l0.section.length / len(l0.cables)
+        self.fnd_el = fp[:, 0].astype(np.int64)
+        self.fnd_w = np.array([hermite_weights(float(xi), h) for xi in fp[:, 1]])
+        self.fnd_k, self.fnd_c = fp[:, 2].copy(), fp[:, 3].copy()
+        self.fnd_p = np.stack([np.asarray(lp.foundation_local, dtype=float) for lp in lips])   # (L, ng, 2)
+        self.fnd_e = np.stack([np.asarray(lp.foundation_direction, dtype=float) for lp in lips])
+        self.S = np.ascontiguousarray(l0._interp())
+        self.Sd = _dense_interp(len(l0.cables), h)
+        self.apl = np.stack([np.asarray(lp.axis_point_local, dtype=float) for lp in lips])
+        self.aal = np.array([lp.axis_angle_local for lp in lips])
+        self.side = np.array([float(lp.side) for lp in lips])
+        pl = l0.plane
+        self.pl = np.array([*pl.point, *pl.normal, *pl.velocity], dtype=float)
+        k, d, mu, _ = l0.contact_law
+        self.law = np.array([k, d, mu, k, d, l0.contact_offset])
+        self.cap_height = 0.5 * l0.section.thickness + l0.section.length
+        self.h = h
+        self.F = np.zeros(base + self.idx.size)
+        nc_w = int(max(np.count_nonzero(self.S, axis=1).max(), 1))
+        self._T = np.zeros((len(lips) * (len(self.fnd_el) * 121 + self.S.shape[0] * 4 * nc_w * nc_w), 3))
+        self.readouts = np.zeros((len(lips), 7))
+        self._jac = _exudyn().MatrixContainer()
+        self._ready = True
+
+    # -- Exudyn user functions ---------------------------------------------------------------
+    def forces(self, q, v, t) -> np.ndarray:
+        """The loads object's generalized forces at the state ``q``, ``v`` and time ``t`` [s]."""
+        lip_forces(q, v, float(t), self.idx, self.ref, self.bidx, self.bref, self.lidx, self.lbidx, self.fnd_el,
+                   self.fnd_w, self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.S, self.pl, self.law, self.flags,
+                   self.slip, self.anchor, self.f_grav, self.f_press, self.F)
+        return self.F
+
+    def apply(self, mbs, q, v, t) -> None:
+        """Set the loads of the state ``q``, ``v`` (system ODE2 coordinates and velocities) at
+        time ``t`` [s], e.g. the initial state before a solve."""
+        self.forces(q, v, t)
+        mbs.SetObjectParameter(self.obj, "forceVector", self.F)
+
+    def pre_newton(self, mbs, t, newton_it, discontinuous_it) -> None:
+        """Exudyn's pre-Newton-residual function: the loads of the Newton iterate."""
+        sd = mbs.systemData
+        self.forces(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), t)
+        mbs.SetObjectParameter(self.obj, "forceVector", self.F)
+
+    def jacobian(self, mbs, t, item, q_local, v_local, f_ode2, f_ode2_t):
+        """The loads object's Jacobian function: ``-(f_ode2 dQ/dq + f_ode2_t dQ/dv)`` of the lips'
+        loads ``Q`` (the left-hand side's; local indices, sparse triplets). Without it Exudyn
+        differentiates the object numerically, one residual per coordinate."""
+        sd = mbs.systemData
+        cnt = lip_jacobian(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), -float(f_ode2), -float(f_ode2_t),
+                           self.idx, self.ref, self.bidx, self.bref, self.lidx, self.lbidx, self.fnd_el, self.fnd_w,
+                           self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.S, self.pl, self.law, self.flags,
+                           self.slip, self._T)
+        self._jac.SetWithSparseMatrixCSR(self.F.size, self.F.size, self._T[:cnt], useDenseMatrix=False)
+        return self._jac
+
+    # -- per step ----------------------------------------------------------------------------
+    def update_contact_sets(self, q, v, t) -> int:
+        """Active-set update after a Newton solve (in place); returns the number of changes
+        (contact changes, and stick/slip changes with :attr:`count_friction`)."""
+        from cupmech.model.lip import _SKIP_GAP, STICK_VELOCITY
+
+        return int(update_contact_sets(q, v, float(t), self.idx, self.ref, self.S, self.pl, self.law, self.flags,
+                                       self.slip, self.anchor, self.last_gap, _SKIP_GAP, STICK_VELOCITY,
+                                       self.count_friction))
+
+    def readout(self, q, v, t) -> np.ndarray:
+        """Per lip (rows): half chamber volume [m^3], seal gap [m], normal and tangential contact
+        force [N], contact resultant ``(F_x, F_y, M_z about the origin)`` [N, N, N m] at the
+        state ``q``, ``v`` and time ``t`` [s] (:meth:`cupmech.model.lip.LipHandle.readout` of each lip)."""
+        lip_readout(q, v, float(t), self.idx, self.ref, self.bidx, self.bref, self.apl, self.aal, self.Sd, self.S,
+                    self.pl, self.law, self.flags, self.slip, self.anchor, self.cap_height, self.readouts,
+                    self.last_gap)
+        return self.readouts
+
+    def set_pressure(self, q, dp) -> np.ndarray:
+        """Load every lip with the pressure difference ``dp[l] = p_a - p_chamber`` [Pa] from the
+        node slopes of ``q`` (until the next call); returns the resultants (L, 3) of the nodal
+        loads ``(F_x, F_y, M_z about the origin)`` [N, N, N m]."""
+        dp = np.asarray(dp, dtype=float)
+        if dp.shape != (len(self.lips),) or not np.all(np.isfinite(dp)):
+            raise CupmechInputError("dp: one finite pressure difference [Pa] per lip")
+        res = np.zeros((len(self.lips), 3))
+        pressure_loads(q, self.idx, self.ref, self.side, dp, self.lips[0].section.width, self.h, self.f_press, res)
+        for lp, x in zip(self.lips, dp.tolist()):
+            lp._dp = x
+        return res
+
+
+def _exudyn():
+    from cupmech.model import _exu
+
+    return _exu.exudyn()
+
+
+def _body_node(mbs, body) -> int:
+    from cupmech.model import _exu
+
+    node = _exu.body_node(mbs, body)
+    if node is None:
+        raise CupmechInputError("LipLoads: lips must be clamped to rigid bodies, not the ground")
+    return int(node)
+
+
+def _weight_loads(lp) -> np.ndarray:
+    """Nodal generalized weight (n, 4) of a lip (``LoadMassProportional`` of its cables)."""
+    n = len(lp.nodes)
+    out = np.zeros((n, 4))
+    if lp.gravity is None:
+        return out
+    g = np.asarray(lp.gravity, dtype=float)[:2]
+    h = lp.section.length / len(lp.cables)
+    w = lp.section.rho_A * element_weight_integrals(h)
+    for e in range(len(lp.cables)):
+        out[e, 0:2] += w[0] * g
+        out[e, 2:4] += w[1] * g
+        out[e + 1, 0:2] += w[2] * g
+        out[e + 1, 2:4] += w[3] * g
+    return out

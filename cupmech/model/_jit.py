@@ -29,7 +29,7 @@ import os
 __all__ = ["njit", "JIT_ENABLED", "KERNEL_MODULES", "kernel_source_hash"]
 
 #: the modules (in this package directory) whose functions are compiled by :func:`njit`
-KERNEL_MODULES = ("cup.py", "pneumatics.py", "impact.py", "lip_loads.py", "_jit.py")
+KERNEL_MODULES = ("cup.py", "pneumatics.py", "impact.py", "impact_full.py", "lip_loads.py", "_jit.py")
 
 _STAMP = "cupmech-kernels.sha256"
 _checked: set = set()

@@ -56,9 +56,59 @@ import math
 import numpy as np
 
 from cupmech.model import cup as _cup
+from cupmech.model._jit import njit
 from cupmech.model.impact import ImpactModel
+from cupmech.model.lip_loads import pressure_loads
 
 __all__ = ["FullImpactModel"]
+
+
+@njit
+def cup_lip_readouts(out, rows, v_dead, S):
+    """The built cups' lip read-outs into their state rows ``S[rows]`` (as
+    :meth:`cupmech.model.cup.CupState.set_lip_readout`; the other cups have none): edge gaps,
+    chamber volume (both sides and the dead volume ``v_dead`` [m^3]), normal force, and per side
+    the normal force, the contact resultant's x-force and moment (``out``: rows 2k, 2k + 1 are
+    the sides of cup ``rows[k]``, :meth:`cupmech.model.lip_loads.LipLoads.readout`)."""
+    S[:, _cup.S_EXT] = 0.0
+    for k in range(rows.shape[0]):
+        s = S[rows[k]]
+        a, b = out[2 * k], out[2 * k + 1]
+        s[_cup.S_EXT] = 1.0
+        s[_cup.S_EXT_GAP0], s[_cup.S_EXT_GAP1] = a[1], b[1]
+        s[_cup.S_EXT_VOLUME] = a[0] + b[0] + v_dead
+        s[_cup.S_EXT_FN] = a[2] + b[2]
+        s[_cup.S_EXT_FN0], s[_cup.S_EXT_FX0], s[_cup.S_EXT_M0] = a[2], a[4], a[6]
+        s[_cup.S_EXT_FN1], s[_cup.S_EXT_FX1], s[_cup.S_EXT_M1] = b[2], b[4], b[6]
+
+
+@njit
+def lip_suction(q, idx, ref, side, width, h, gauge, rate, ahead, rows, bodies, last_dp, f_press, res, B):
+    """The chamber vacuum on the built cups' lips (see :meth:`FullImpactModel._lip_suction`):
+    per lip ``dp = max(-p_gauge, 0)`` with the gauges extrapolated ``ahead`` [s] (``gauge``,
+    ``rate`` per cup), nodal loads into ``f_press``; each cup's holder row of ``B`` gives up the
+    lips' resultant force and moment. Returns False (nothing done) while no lip has or had a
+    vacuum."""
+    dp = np.empty(idx.shape[0])
+    anything = False
+    for k in range(rows.shape[0]):
+        g = gauge[rows[k]] + rate[rows[k]] * ahead
+        d = -g if g < 0.0 else 0.0
+        dp[2 * k] = dp[2 * k + 1] = d
+        if d != 0.0 or last_dp[2 * k] != 0.0:
+            anything = True
+    if not anything:
+        return False
+    last_dp[:] = dp
+    pressure_loads(q, idx, ref, side, dp, width, h, f_press, res)
+    for k in range(rows.shape[0]):
+        b = B[bodies[k]]
+        fx, fy = res[2 * k, 0] + res[2 * k + 1, 0], res[2 * k, 1] + res[2 * k + 1, 1]
+        mz = res[2 * k, 2] + res[2 * k + 1, 2]
+        b[_cup.B_FX] -= fx
+        b[_cup.B_FY] -= fy
+        b[_cup.B_M] -= mz - (b[_cup.B_X] * fy - b[_cup.B_Y] * fx)
+    return True
 
 
 class _TimedNetwork:
@@ -77,8 +127,8 @@ class _TimedNetwork:
         self.n = net.n
         self.t_now = 0.0
         self.t_done = 0.0
-        self._g = [0.0] * net.n
-        self._rate = [0.0] * net.n
+        self._g = np.zeros(net.n)            # chamber gauges [Pa] of the last advance
+        self._rate = np.zeros(net.n)         # and their rate over it [Pa/s]
 
     def elapsed(self, t: float) -> float:
         """Time [s] from the last advance to ``t`` (set as ``t_now``); 0 when it is not
@@ -91,17 +141,17 @@ class _TimedNetwork:
         """The network was advanced by ``dt`` [s] to ``t_now`` (by the impact pre-step's kernel,
         on the network's own arrays): take its gauges."""
         if dt > 0.0:
-            g = self.net._gauge.tolist()
-            self._rate = [(a - b) / dt for a, b in zip(g, self._g)]
+            g = self.net._gauge.copy()
+            self._rate = (g - self._g) / dt
             self._g = g
             self.t_done = self.t_now
 
     def chamber_gauges(self):
-        return self._g
+        return self._g.tolist()
 
     def predicted_gauges(self, ahead: float):
         """Chamber gauges [Pa] extrapolated ``ahead`` [s] with the rate of the last advance."""
-        return [g + r * ahead for g, r in zip(self._g, self._rate)]
+        return (self._g + self._rate * ahead).tolist()
 
     chamber_gauge = chamber_gauges
 
@@ -224,8 +274,9 @@ class FullImpactModel(ImpactModel):
             return None
         if not self._loads._ready:
             self._loads.finish(mbs)
-            self._cup_rows = np.array(self._built)
-            self._cup_bodies = np.array([self.cups[j].body for j in self._built])
+            self._cup_rows = np.array(self._built, dtype=np.int64)
+            self._cup_bodies = np.array([self.cups[j].body for j in self._built], dtype=np.int64)
+            self._res = np.zeros((len(self._loads.lips), 3))
         return self._loads
 
     def _make_pneumatics(self, v0):
@@ -269,7 +320,6 @@ class FullImpactModel(ImpactModel):
             self._pending = pending
             return False
         loads = self._lip_loads(mbs)
-        self._S[:, _cup.S_EXT] = 0.0
         if loads is not None:
             self._set_lip_readouts(mbs, loads.readout(q, sd.GetODE2Coordinates_t(), t))
         ok = super()._step(mbs, t)
@@ -278,32 +328,20 @@ class FullImpactModel(ImpactModel):
         return ok
 
     def _set_lip_readouts(self, mbs, out):
-        """The built cups' lip read-outs into their states (as
-        :meth:`cupmech.model.cup.CupState.set_lip_readout`): edge gaps, chamber volume (both
-        sides and the dead volume), normal force, and per side the normal force, the contact
-        resultant's x-force and moment (rows of ``out``, :meth:`LipLoads.readout`)."""
-        C = _cup
-        vol = out[0::2, 0] + out[1::2, 0] + self.cc.v_dead
-        for k, j in enumerate(self._built):
-            if j not in self._vol_based:
-                # first read-out of freshly built lips, 1.5 mm from the surface and open to
-                # the atmosphere: the chamber is re-based to ambient pressure at the lips'
-                # own volume (which holds the air column down to the surface, up to 4 cm^3
-                # for a tilted cup). Before impact-0.5.1 the volume entered relative to this
-                # read-out, shifted to the reduced cone's rest volume: sealed chambers then
-                # ran at a third of their volume, and their pressure swung with the lips.
-                self.pneu.net.reset_chamber(j, float(vol[k]))
-                self._vol_based.add(j)
-        S = self._S[self._cup_rows]
-        S[:, C.S_EXT] = 1.0
-        S[:, C.S_EXT_GAP0], S[:, C.S_EXT_GAP1] = out[0::2, 1], out[1::2, 1]
-        S[:, C.S_EXT_VOLUME] = vol
-        S[:, C.S_EXT_FN] = out[0::2, 2] + out[1::2, 2]
-        for m in (0, 1):
-            S[:, C.S_EXT_FN0 + 3 * m] = out[m::2, 2]
-            S[:, C.S_EXT_FX0 + 3 * m] = out[m::2, 4]
-            S[:, C.S_EXT_M0 + 3 * m] = out[m::2, 6]
-        self._S[self._cup_rows] = S
+        """The built cups' lip read-outs into their states (:func:`cup_lip_readouts`)."""
+        if len(self._vol_based) < len(self._built):
+            vol = out[0::2, 0] + out[1::2, 0] + self.cc.v_dead
+            for k, j in enumerate(self._built):
+                if j not in self._vol_based:
+                    # first read-out of freshly built lips, 1.5 mm from the surface and open to
+                    # the atmosphere: the chamber is re-based to ambient pressure at the lips'
+                    # own volume (which holds the air column down to the surface, up to 4 cm^3
+                    # for a tilted cup). Before impact-0.5.1 the volume entered relative to this
+                    # read-out, shifted to the reduced cone's rest volume: sealed chambers then
+                    # ran at a third of their volume, and their pressure swung with the lips.
+                    self.pneu.net.reset_chamber(j, float(vol[k]))
+                    self._vol_based.add(j)
+        cup_lip_readouts(out, self._cup_rows, self.cc.v_dead, self._S)
 
     def _lip_suction(self, mbs, loads, q):
         """Suction on the lips: the chamber's vacuum ``dp = p_a - p_c`` presses each lip's outer
@@ -314,21 +352,13 @@ class FullImpactModel(ImpactModel):
         (:meth:`_TimedNetwork.predicted_gauges`): applied from the start-of-step pressure, it lags
         the shut chamber's gas spring and feeds the lip's ringing (geometry/model.toml). The
         reduced model's suction ``dp pi R_tip^2`` on the holder (applied by the base pre-step)
-        keeps its total: the lips' resultant force and moment are taken off the holder."""
-        gauge = np.asarray(self.pneu.predicted_gauges(self.s.model.solver.full_pressure_lead * self.h))
-        dp = np.repeat(np.maximum(-gauge[self._cup_rows], 0.0), 2)
-        if not (dp.any() or self._lip_dp.any()):
-            return
-        self._lip_dp = dp
-        res = loads.set_pressure(q, dp)
-        fx, fy, mz = (res[0::2] + res[1::2]).T
-        B, C = self._B, _cup
-        for k, ib in enumerate(self._cup_bodies.tolist()):
-            b = B[ib]
-            b[C.B_FX] -= fx[k]
-            b[C.B_FY] -= fy[k]
-            b[C.B_M] -= mz[k] - (b[C.B_X] * fy[k] - b[C.B_Y] * fx[k])
-        self._apply_loads(mbs)
+        keeps its total: the lips' resultant force and moment are taken off the holder
+        (:func:`lip_suction`)."""
+        pn = self.pneu
+        if lip_suction(q, loads.idx, loads.ref, loads.side, loads.lips[0].section.width, loads.h, pn._g, pn._rate,
+                       self.s.model.solver.full_pressure_lead * self.h, self._cup_rows, self._cup_bodies, self._lip_dp,
+                       loads.f_press, self._res, self._B):
+            self._apply_loads(mbs)
 
     def _pneumatic_dt(self, t: float) -> float:
         # the time that really elapsed since the last advance (0 for a step Exudyn retries)

@@ -1082,9 +1082,14 @@ class LipHandle:
 _CHAMBER_SAMPLES = 4
 
 
+def _dense_points(n_el: int, h: float, m: int = _CHAMBER_SAMPLES) -> list:
+    """``(element, xi [m])`` of the chamber's centre-line samples: the root, then ``m`` per element."""
+    return [(0, 0.0)] + [(e, h * (j + 1) / m) for e in range(n_el) for j in range(m)]
+
+
 def _dense_interp(n_el: int, h: float, m: int = _CHAMBER_SAMPLES) -> np.ndarray:
     """Hermite weights (k, 2 (n_el+1)) of ``m`` samples per element from the root to the edge."""
-    pts = [(0, 0.0)] + [(e, h * (j + 1) / m) for e in range(n_el) for j in range(m)]
+    pts = _dense_points(n_el, h, m)
     S = np.zeros((len(pts), 2 * (n_el + 1)))
     for k, (e, xi) in enumerate(pts):
         S[k, 2 * e:2 * e + 4] = hermite_weights(xi, h)

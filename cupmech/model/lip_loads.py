@@ -63,163 +63,161 @@ def element_weight_integrals(h: float) -> np.ndarray:
     return np.array([0.5 * h, h * h / 12.0, 0.5 * h, -h * h / 12.0])
 
 
-# ============================================================================= kernels: state
+# ============================================================================= kernels: points
+# A point of a lip (foundation spring, contact point, chamber sample) is ``(element e, Hermite
+# weights w)``; a lip's nodes are gathered once per pass into X (positions, slopes) and V (rates).
 @njit
-def _holder(q, v, bidx, bref, l, out):
-    """Holder pose and rate of lip ``l``: ``out = (x, y, theta, vx, vy, omega)``."""
-    for i in range(3):
-        out[i] = bref[l, i] + q[bidx[l, i]]
-        out[3 + i] = v[bidx[l, i]]
+def _gather(q, v, idx, ref, l, X, V):
+    """Node coordinates ``X`` (n, 4) and rates ``V`` of lip ``l`` from the system state."""
+    for i in range(idx.shape[1]):
+        for c in range(4):
+            j = idx[l, i, c]
+            X[i, c] = ref[l, i, c] + q[j]
+            V[i, c] = v[j]
 
 
 @njit
-def _element_point(q, v, idx, ref, l, e, w, out):
-    """Position and velocity ``out = (x, y, vx, vy)`` of the point with Hermite weights ``w``
-    on element ``e`` of lip ``l``."""
-    out[:] = 0.0
-    for a in range(2):                      # node e, e + 1
-        for b in range(2):                  # position, slope
+def _point(X, e, w):
+    """``(x, y)`` of the point with weights ``w`` on element ``e`` (of ``X``: positions; of
+    ``V``: velocities)."""
+    return (w[0] * X[e, 0] + w[1] * X[e, 2] + w[2] * X[e + 1, 0] + w[3] * X[e + 1, 2],
+            w[0] * X[e, 1] + w[1] * X[e, 3] + w[2] * X[e + 1, 1] + w[3] * X[e + 1, 3])
+
+
+@njit
+def _spread(G, e, w, fx, fy):
+    """Add the generalized forces of a point force ``(fx, fy)`` at ``(e, w)`` to ``G`` (n, 4)."""
+    for a in range(2):
+        for b in range(2):
             wk = w[2 * a + b]
-            for d in range(2):
-                j = idx[l, e + a, 2 * b + d]
-                out[d] += wk * (ref[l, e + a, 2 * b + d] + q[j])
-                out[2 + d] += wk * v[j]
+            G[e + a, 2 * b] += wk * fx
+            G[e + a, 2 * b + 1] += wk * fy
 
 
 @njit
-def _contact_point(q, v, idx, ref, S, l, k, out):
-    """Position and velocity ``out = (x, y, vx, vy)`` of contact point ``k`` of lip ``l``
-    (weights ``S[k]`` over the (position, slope) pairs of the nodes)."""
-    out[:] = 0.0
-    for jp in range(S.shape[1]):
-        wk = S[k, jp]
-        if wk != 0.0:
-            node, b = jp // 2, jp % 2
-            for d in range(2):
-                j = idx[l, node, 2 * b + d]
-                out[d] += wk * (ref[l, node, 2 * b + d] + q[j])
-                out[2 + d] += wk * v[j]
+def _holder(q, v, bidx, bref, l):
+    """Holder pose and rate of lip ``l``: ``(x, y, theta, vx, vy, omega)``."""
+    return (bref[l, 0] + q[bidx[l, 0]], bref[l, 1] + q[bidx[l, 1]], bref[l, 2] + q[bidx[l, 2]],
+            v[bidx[l, 0]], v[bidx[l, 1]], v[bidx[l, 2]])
 
 
-# ============================================================================= kernels: forces
 @njit
-def _foundation_terms(hb, pt, p, e, k, c):
-    """One foundation spring: ``(F, ax, ay, gamma, ux, uy, Rpx, Rpy)`` -- its force ``F`` [N],
-    axis ``a``, holder-angle lever ``gamma = perp(R p).a``, the relative position ``x_1 - x_0``
-    and the holder point's arm ``R p`` (holder ``hb``, cable point ``pt``, holder-frame point
-    ``p``, radial direction ``e``)."""
-    cs, sn = math.cos(hb[2]), math.sin(hb[2])
+def _scatter(F, lidx, lbidx, l, G, qb):
+    """Add lip ``l``'s generalized forces ``G`` (n, 4) and holder forces ``qb`` (3,) to ``F``."""
+    for i in range(G.shape[0]):
+        for c in range(4):
+            F[lidx[l, i, c]] += G[i, c]
+    for c in range(3):
+        F[lbidx[l, c]] += qb[c]
+
+
+# ============================================================================= kernels: laws
+@njit
+def _spring(X, V, e, w, hb, cs, sn, p, ax, ay, k, c):
+    """One foundation spring: ``(F, rpx, rpy, dx, dy, dvx, dvy)``, its force [N] along the axis
+    ``(ax, ay)``, the holder point's arm ``R p`` and the cable point's position and velocity
+    relative to the holder point (holder ``hb``, ``cs, sn`` of its angle)."""
+    x1, y1 = _point(X, e, w)
+    vx1, vy1 = _point(V, e, w)
     rpx, rpy = cs * p[0] - sn * p[1], sn * p[0] + cs * p[1]
-    ax, ay = cs * e[0] - sn * e[1], sn * e[0] + cs * e[1]
-    dx, dy = pt[0] - hb[0] - rpx, pt[1] - hb[1] - rpy
-    dvx = pt[2] - hb[3] + hb[5] * rpy
-    dvy = pt[3] - hb[4] - hb[5] * rpx
-    f = k * (ax * dx + ay * dy) + c * (ax * dvx + ay * dvy)
-    gamma = -rpy * ax + rpx * ay
-    return f, ax, ay, gamma, dx, dy, rpx, rpy
+    dx, dy = x1 - hb[0] - rpx, y1 - hb[1] - rpy
+    dvx, dvy = vx1 - hb[3] + hb[5] * rpy, vy1 - hb[4] - hb[5] * rpx
+    return k * (ax * dx + ay * dy) + c * (ax * dvx + ay * dvy), rpx, rpy, dx, dy, dvx, dvy
 
 
 @njit
-def _foundation_forces(q, v, idx, ref, bidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, hb, pt, lidx, lbidx,
-                       l, F):
-    """Add lip ``l``'s foundation springs to the generalized forces ``F`` (local indices)."""
-    for g in range(fnd_el.shape[0]):
-        e = fnd_el[g]
-        _element_point(q, v, idx, ref, l, e, fnd_w[g], pt)
-        f, ax, ay, gamma, _, _, _, _ = _foundation_terms(hb, pt, fnd_p[l, g], fnd_e[l], fnd_k[g], fnd_c[g])
-        for a in range(2):
-            for b in range(2):
-                wk = fnd_w[g, 2 * a + b]
-                F[lidx[l, e + a, 2 * b]] -= wk * ax * f
-                F[lidx[l, e + a, 2 * b + 1]] -= wk * ay * f
-        F[lbidx[l, 0]] += ax * f
-        F[lbidx[l, 1]] += ay * f
-        F[lbidx[l, 2]] += gamma * f
-
-
-@njit
-def _contact_law(pt, pl, t, law, a, sg, anc):
-    """Active-set contact force ``(fn, ft)`` [N] of a point ``pt = (x, y, vx, vy)``."""
+def _contact_law(x, y, vx, vy, pl, t, law, a, sg, anc):
+    """Active-set contact force ``(fn, ft)`` [N] of a point at ``(x, y)`` moving at ``(vx, vy)``."""
     nx, ny = pl[P_NX], pl[P_NY]
-    rx = pt[0] - (pl[P_X] + pl[P_VX] * t)
-    ry = pt[1] - (pl[P_Y] + pl[P_VY] * t)
-    wx, wy = pt[2] - pl[P_VX], pt[3] - pl[P_VY]
+    rx, ry = x - (pl[P_X] + pl[P_VX] * t), y - (pl[P_Y] + pl[P_VY] * t)
+    wx, wy = vx - pl[P_VX], vy - pl[P_VY]
     fn = a * (law[W_K] * (law[W_OFF] - (nx * rx + ny * ry)) - law[W_D] * (nx * wx + ny * wy))
     xt, vt = -ny * rx + nx * ry, -ny * wx + nx * wy
     stick = a * (1.0 - abs(sg))
-    ft = -stick * (law[W_KT] * (xt - anc) + law[W_DT] * vt) - sg * law[W_MU] * fn
-    return fn, ft
+    return fn, -stick * (law[W_KT] * (xt - anc) + law[W_DT] * vt) - sg * law[W_MU] * fn
 
 
 @njit
-def _contact_forces(q, v, idx, ref, S, pl, t, law, flags, slip, anchor, pt, lidx, l, F):
-    """Add lip ``l``'s contact forces (points in contact only) to ``F`` (local indices)."""
+def _foundation(X, V, G, hb, fnd_el, fnd_w, fnd_k, fnd_c, p, er, qb):
+    """Lip's foundation springs into ``G`` (cable) and ``qb`` (holder)."""
+    cs, sn = math.cos(hb[2]), math.sin(hb[2])
+    ax, ay = cs * er[0] - sn * er[1], sn * er[0] + cs * er[1]
+    for g in range(fnd_el.shape[0]):
+        f, rpx, rpy, _, _, _, _ = _spring(X, V, fnd_el[g], fnd_w[g], hb, cs, sn, p[g], ax, ay, fnd_k[g], fnd_c[g])
+        _spread(G, fnd_el[g], fnd_w[g], -ax * f, -ay * f)
+        qb[0] += ax * f
+        qb[1] += ay * f
+        qb[2] += (-rpy * ax + rpx * ay) * f
+
+
+@njit
+def _contact(X, V, G, con_el, con_w, pl, t, law, flags, slip, anchor):
+    """Lip's contact forces (points in contact) into ``G``; rows of the states for this lip."""
     nx, ny = pl[P_NX], pl[P_NY]
-    for k in range(S.shape[0]):
-        if flags[l, k] == 0.0:
+    for k in range(con_el.shape[0]):
+        if flags[k] == 0.0:
             continue
-        _contact_point(q, v, idx, ref, S, l, k, pt)
-        fn, ft = _contact_law(pt, pl, t, law, flags[l, k], slip[l, k], anchor[l, k])
-        fx, fy = nx * fn - ny * ft, ny * fn + nx * ft
-        for jp in range(S.shape[1]):
-            wk = S[k, jp]
-            if wk != 0.0:
-                node, b = jp // 2, jp % 2
-                F[lidx[l, node, 2 * b]] += wk * fx
-                F[lidx[l, node, 2 * b + 1]] += wk * fy
+        e, w = con_el[k], con_w[k]
+        x, y = _point(X, e, w)
+        vx, vy = _point(V, e, w)
+        fn, ft = _contact_law(x, y, vx, vy, pl, t, law, flags[k], slip[k], anchor[k])
+        _spread(G, e, w, nx * fn - ny * ft, ny * fn + nx * ft)
 
 
 @njit
 def lip_forces(q, v, t, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e,
-               S, pl, law, flags, slip, anchor, f_grav, f_press, F):
+               con_el, con_w, pl, law, flags, slip, anchor, f_grav, f_press, F):
     """Generalized forces ``F`` (the ``ObjectGenericODE2``'s local vector) of all lips at the
     state ``q``, ``v`` (system ODE2 coordinates and velocities) and time ``t`` [s]: the
     step's constant nodal loads (weight ``f_grav`` (L, n, 4), pressure ``f_press`` (L, n, 2)),
     the foundation and the contact."""
     F[:] = 0.0
-    hb = np.empty(6)
-    pt = np.empty(4)
+    n = idx.shape[1]
+    X, V, G = np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4))
+    qb = np.empty(3)
     for l in range(idx.shape[0]):
-        for i in range(idx.shape[1]):
-            for c in range(4):
-                F[lidx[l, i, c]] += f_grav[l, i, c]
-            F[lidx[l, i, 0]] += f_press[l, i, 0]
-            F[lidx[l, i, 1]] += f_press[l, i, 1]
-        _holder(q, v, bidx, bref, l, hb)
-        _foundation_forces(q, v, idx, ref, bidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, hb, pt, lidx, lbidx,
-                           l, F)
-        _contact_forces(q, v, idx, ref, S, pl, t, law, flags, slip, anchor, pt, lidx, l, F)
+        _gather(q, v, idx, ref, l, X, V)
+        G[:] = f_grav[l]
+        G[:, 0:2] += f_press[l]
+        qb[:] = 0.0
+        hb = _holder(q, v, bidx, bref, l)
+        _foundation(X, V, G, hb, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p[l], fnd_e[l], qb)
+        _contact(X, V, G, con_el, con_w, pl, t, law, flags[l], slip[l], anchor[l])
+        _scatter(F, lidx, lbidx, l, G, qb)
 
 
 # ============================================================================= kernels: Jacobian
 @njit
-def _put(T, n, r, c, x):
-    T[n, 0], T[n, 1], T[n, 2] = r, c, x
-    return n + 1
+def _point_dofs(lidx, l, e, w, dof, wt):
+    """The 8 local indices of element ``e``'s coordinates (x, y of the 4 weights) and the
+    weight of each (``dof``, ``wt``)."""
+    for a in range(2):
+        for b in range(2):
+            m = 2 * (2 * a + b)
+            dof[m], dof[m + 1] = lidx[l, e + a, 2 * b], lidx[l, e + a, 2 * b + 1]
+            wt[m] = wt[m + 1] = w[2 * a + b]
 
 
 @njit
-def _foundation_jacobian(q, v, idx, ref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, hb, pt, l, fq,
-                         fv, dof, vec, gq, gv, dvec, T, n):
-    """Append lip ``l``'s foundation Jacobian ``fq dQ/dq + fv dQ/dv`` as triplets (indices
-    ``lidx``, ``lbidx``); the 11 coordinates of a spring are its element's 8 and the holder's 3."""
+def _foundation_jacobian(X, V, hb, lidx, lbidx, l, fnd_el, fnd_w, fnd_k, fnd_c, p, er, fq, fv, T, n):
+    """Append a lip's foundation Jacobian ``fq dQ/dq + fv dQ/dv`` as triplets; a spring's 11
+    coordinates are its element's 8 and the holder's 3."""
+    cs, sn = math.cos(hb[2]), math.sin(hb[2])
+    ax, ay = cs * er[0] - sn * er[1], sn * er[0] + cs * er[1]
+    dof, wt = np.empty(11, dtype=np.int64), np.empty(8)
+    vec, gq, gv, dvec = np.empty(11), np.empty(11), np.empty(11), np.empty(11)
+    dof[8], dof[9], dof[10] = lbidx[l, 0], lbidx[l, 1], lbidx[l, 2]
     for g in range(fnd_el.shape[0]):
-        e = fnd_el[g]
-        _element_point(q, v, idx, ref, l, e, fnd_w[g], pt)
         k, c = fnd_k[g], fnd_c[g]
-        f, ax, ay, gamma, dx, dy, rpx, rpy = _foundation_terms(hb, pt, fnd_p[l, g], fnd_e[l], k, c)
-        dvx = pt[2] - hb[3] + hb[5] * rpy
-        dvy = pt[3] - hb[4] - hb[5] * rpx
-        for a in range(2):
-            for b in range(2):
-                wk = fnd_w[g, 2 * a + b]
-                m = 2 * (2 * a + b)
-                dof[m], dof[m + 1] = lidx[l, e + a, 2 * b], lidx[l, e + a, 2 * b + 1]
-                vec[m], vec[m + 1] = -wk * ax, -wk * ay
-                gq[m], gq[m + 1] = k * wk * ax, k * wk * ay
-                gv[m], gv[m + 1] = c * wk * ax, c * wk * ay
-                dvec[m], dvec[m + 1] = wk * ay, -wk * ax          # d(-wk a)/dtheta = -wk perp(a)
-        dof[8], dof[9], dof[10] = lbidx[l, 0], lbidx[l, 1], lbidx[l, 2]
+        f, rpx, rpy, dx, dy, dvx, dvy = _spring(X, V, fnd_el[g], fnd_w[g], hb, cs, sn, p[g], ax, ay, k, c)
+        gamma = -rpy * ax + rpx * ay
+        _point_dofs(lidx, l, fnd_el[g], fnd_w[g], dof, wt)
+        for m in range(0, 8, 2):
+            # Q of the cable = -w a F; dF/dx_1 = k w a; d(-w a)/dtheta = -w perp(a)
+            vec[m], vec[m + 1] = -wt[m] * ax, -wt[m] * ay
+            gq[m], gq[m + 1] = k * wt[m] * ax, k * wt[m] * ay
+            gv[m], gv[m + 1] = c * wt[m] * ax, c * wt[m] * ay
+            dvec[m], dvec[m + 1] = wt[m] * ay, -wt[m] * ax
         vec[8], vec[9], vec[10] = ax, ay, gamma
         # dF/dtheta: the axis turns (perp(a)), and so do the holder point (perp(R p)) and its
         # velocity (-omega R p)
@@ -232,78 +230,70 @@ def _foundation_jacobian(q, v, idx, ref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_
                 x = fq * vec[i] * gq[j] + fv * vec[i] * gv[j]
                 if j == 10:
                     x += fq * dvec[i] * f
-                n = _put(T, n, dof[i], dof[j], x)
+                T[n, 0], T[n, 1], T[n, 2] = dof[i], dof[j], x
+                n += 1
     return n
 
 
 @njit
-def _contact_jacobian(S, pl, law, flags, slip, lidx, l, fq, fv, T, n):
-    """Append lip ``l``'s contact Jacobian (points in contact only) as triplets (indices ``lidx``)."""
+def _contact_jacobian(lidx, l, con_el, con_w, pl, law, flags, slip, fq, fv, T, n):
+    """Append a lip's contact Jacobian (points in contact) as triplets."""
     nx, ny = pl[P_NX], pl[P_NY]
     tx, ty = -ny, nx
-    k, d, mu, kt, dt = law[W_K], law[W_D], law[W_MU], law[W_KT], law[W_DT]
-    for p in range(S.shape[0]):
-        a = flags[l, p]
+    dof, wt = np.empty(8, dtype=np.int64), np.empty(8)
+    kq = np.empty((2, 2))
+    for p in range(con_el.shape[0]):
+        a = flags[p]
         if a == 0.0:
             continue
-        sg = slip[l, p]
+        sg = slip[p]
         st = a * (1.0 - abs(sg))
-        # d(force)/d(x) and d(force)/d(v) of the point, 2 x 2: n (x) dfn + tau (x) dft
-        gn_q, gn_v = -a * k, -a * d                     # along n
-        kq = np.empty((2, 2))
+        # d(force)/d(x, v) of the point, 2 x 2: n (x) dfn + tau (x) dft
         for r in range(2):
-            nr = nx if r == 0 else ny
-            tr = tx if r == 0 else ty
+            nr, tr = (nx, tx) if r == 0 else (ny, ty)
             for s in range(2):
-                ns = nx if s == 0 else ny
-                ts = tx if s == 0 else ty
-                dfn_q, dfn_v = gn_q * ns, gn_v * ns
-                dft_q = -st * kt * ts - sg * mu * dfn_q
-                dft_v = -st * dt * ts - sg * mu * dfn_v
+                ns, ts = (nx, tx) if s == 0 else (ny, ty)
+                dfn_q, dfn_v = -a * law[W_K] * ns, -a * law[W_D] * ns
+                dft_q = -st * law[W_KT] * ts - sg * law[W_MU] * dfn_q
+                dft_v = -st * law[W_DT] * ts - sg * law[W_MU] * dfn_v
                 kq[r, s] = fq * (nr * dfn_q + tr * dft_q) + fv * (nr * dfn_v + tr * dft_v)
-        for ip in range(S.shape[1]):
-            wi = S[p, ip]
-            if wi == 0.0:
+        _point_dofs(lidx, l, con_el[p], con_w[p], dof, wt)
+        for i in range(8):
+            if wt[i] == 0.0:
                 continue
-            for jp in range(S.shape[1]):
-                wj = S[p, jp]
-                if wj == 0.0:
-                    continue
-                for r in range(2):
-                    for s in range(2):
-                        n = _put(T, n, lidx[l, ip // 2, 2 * (ip % 2) + r], lidx[l, jp // 2, 2 * (jp % 2) + s],
-                                 wi * wj * kq[r, s])
+            for j in range(8):
+                if wt[j] != 0.0:
+                    T[n, 0], T[n, 1], T[n, 2] = dof[i], dof[j], wt[i] * wt[j] * kq[i % 2, j % 2]
+                    n += 1
     return n
 
 
 @njit
-def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, S,
-                 pl, law, flags, slip, T):
+def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e,
+                 con_el, con_w, pl, law, flags, slip, T):
     """Triplets ``(row, column, value)`` (the loads object's local indices ``lidx``, ``lbidx``)
     of ``fq dQ/dq + fv dQ/dv`` of all lips' foundation and contact forces ``Q`` into ``T``;
     returns their number."""
-    hb = np.empty(6)
-    pt = np.empty(4)
-    dof = np.empty(11, dtype=np.int64)
-    vec, gq, gv, dvec = np.empty(11), np.empty(11), np.empty(11), np.empty(11)
+    n_nodes = idx.shape[1]
+    X, V = np.empty((n_nodes, 4)), np.empty((n_nodes, 4))
     n = 0
     for l in range(idx.shape[0]):
-        _holder(q, v, bidx, bref, l, hb)
-        n = _foundation_jacobian(q, v, idx, ref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e, hb, pt, l,
-                                 fq, fv, dof, vec, gq, gv, dvec, T, n)
-        n = _contact_jacobian(S, pl, law, flags, slip, lidx, l, fq, fv, T, n)
+        _gather(q, v, idx, ref, l, X, V)
+        hb = _holder(q, v, bidx, bref, l)
+        n = _foundation_jacobian(X, V, hb, lidx, lbidx, l, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p[l], fnd_e[l], fq, fv,
+                                 T, n)
+        n = _contact_jacobian(lidx, l, con_el, con_w, pl, law, flags[l], slip[l], fq, fv, T, n)
     return n
 
 
 # ============================================================================= kernels: contact set
 @njit
-def _point_update(pt, pl, t, law, a0, s0, anc0, v_stick):
+def _point_update(x, y, vx, vy, pl, t, law, a0, s0, anc0, v_stick):
     """New active-set state ``(a, s, anchor)`` of one point from a converged state
     (:func:`cupmech.model.lip.update_contact_states`, one point)."""
     nx, ny = pl[P_NX], pl[P_NY]
-    rx = pt[0] - (pl[P_X] + pl[P_VX] * t)
-    ry = pt[1] - (pl[P_Y] + pl[P_VY] * t)
-    wx, wy = pt[2] - pl[P_VX], pt[3] - pl[P_VY]
+    rx, ry = x - (pl[P_X] + pl[P_VX] * t), y - (pl[P_Y] + pl[P_VY] * t)
+    wx, wy = vx - pl[P_VX], vy - pl[P_VY]
     xt, vt = -ny * rx + nx * ry, -ny * wx + nx * wy
     pen = law[W_OFF] - (nx * rx + ny * ry)
     fn_lin = law[W_K] * pen - law[W_D] * (nx * wx + ny * wy)
@@ -325,24 +315,27 @@ def _point_update(pt, pl, t, law, a0, s0, anc0, v_stick):
 
 
 @njit
-def update_contact_sets(q, v, t, idx, ref, S, pl, law, flags, slip, anchor, last_gap, skip_gap, v_stick,
-                        count_friction):
+def update_contact_sets(q, v, t, idx, ref, con_el, con_w, pl, law, flags, slip, anchor, last_gap, skip_gap,
+                        v_stick, count_friction):
     """Active-set update of all lips' contact points after a Newton solve (in place); a lip
     ``skip_gap`` [m] or more from the plane at the last read-out with no point in contact is
     left alone. Returns the number of points whose contact flag changed (and, with
     ``count_friction``, whose stick/slip state changed)."""
-    pt = np.empty(4)
+    n_nodes = idx.shape[1]
+    X, V = np.empty((n_nodes, 4)), np.empty((n_nodes, 4))
     n_contact = n_any = 0
     for l in range(idx.shape[0]):
         near = last_gap[l] <= skip_gap
-        for k in range(S.shape[0]):
+        for k in range(con_el.shape[0]):
             if flags[l, k] != 0.0:
                 near = True
         if not near:
             continue
-        for k in range(S.shape[0]):
-            _contact_point(q, v, idx, ref, S, l, k, pt)
-            a, sg, anc = _point_update(pt, pl, t, law, flags[l, k], slip[l, k], anchor[l, k], v_stick)
+        _gather(q, v, idx, ref, l, X, V)
+        for k in range(con_el.shape[0]):
+            x, y = _point(X, con_el[k], con_w[k])
+            vx, vy = _point(V, con_el[k], con_w[k])
+            a, sg, anc = _point_update(x, y, vx, vy, pl, t, law, flags[l, k], slip[l, k], anchor[l, k], v_stick)
             if a != flags[l, k]:
                 n_contact += 1
             if a != flags[l, k] or sg != slip[l, k]:
@@ -410,8 +403,7 @@ def _half_volume(sx, sy, m, a0, ax, p, n, off, cap_height, px, py):
             px[1 + i], py[1 + i] = xs, ys
     an = ax[0] * n[0] + ax[1] * n[1]
     d = (p[0] - a0[0]) * n[0] + (p[1] - a0[1]) * n[1]
-    use = abs(an) > 0.1 and d / an > 0.0
-    if use:
+    if abs(an) > 0.1 and d / an > 0.0:
         h = (xs - p[0]) * n[0] + (ys - p[1]) * n[1]
         px[m + 1], py[m + 1] = xs - h * n[0], ys - h * n[1]
         px[m + 2], py[m + 2] = a0[0] + d / an * ax[0], a0[1] + d / an * ax[1]
@@ -432,74 +424,57 @@ def _half_volume(sx, sy, m, a0, ax, p, n, off, cap_height, px, py):
 
 
 @njit
-def _axis(hb, apl, aal, l, a0, ax):
-    """Cup-axis point ``a0`` and direction ``ax`` of lip ``l`` from its holder pose ``hb``."""
-    cs, sn = math.cos(hb[2]), math.sin(hb[2])
-    a0[0] = hb[0] + cs * apl[l, 0] - sn * apl[l, 1]
-    a0[1] = hb[1] + sn * apl[l, 0] + cs * apl[l, 1]
-    ax[0], ax[1] = math.cos(aal[l] + hb[2]), math.sin(aal[l] + hb[2])
-
-
-@njit
-def _centre_line(q, idx, ref, Sd, l, sx, sy):
-    """Centre-line samples ``(sx, sy)`` of lip ``l`` (weights ``Sd`` over the node pairs)."""
-    for i in range(Sd.shape[0]):
-        x = y = 0.0
-        for jp in range(Sd.shape[1]):
-            wk = Sd[i, jp]
-            if wk != 0.0:
-                node, b = jp // 2, jp % 2
-                x += wk * (ref[l, node, 2 * b] + q[idx[l, node, 2 * b]])
-                y += wk * (ref[l, node, 2 * b + 1] + q[idx[l, node, 2 * b + 1]])
-        sx[i], sy[i] = x, y
-
-
-@njit
-def _contact_readout(q, v, idx, ref, S, pl, t, law, flags, slip, anchor, l, pt, out):
-    """Seal gap and contact resultants of lip ``l`` into ``out[1:7]``: the smallest outer-face gap
-    [m], the normal and tangential force [N] and the resultant ``(F_x, F_y, M_z)`` about the
-    origin [N, N, N m]."""
+def _contact_readout(X, V, con_el, con_w, pl, t, law, flags, slip, anchor):
+    """A lip's seal gap and contact resultants: the smallest outer-face gap [m], the normal and
+    tangential force [N] and the resultant ``(F_x, F_y, M_z)`` about the origin [N, N, N m]."""
     nx, ny = pl[P_NX], pl[P_NY]
     px, py = pl[P_X] + pl[P_VX] * t, pl[P_Y] + pl[P_VY] * t
     gmin = math.inf
     fn_s = ft_s = fx_s = fy_s = mz = 0.0
-    for k in range(S.shape[0]):
-        _contact_point(q, v, idx, ref, S, l, k, pt)
-        g = (pt[0] - px) * nx + (pt[1] - py) * ny - law[W_OFF]
+    for k in range(con_el.shape[0]):
+        x, y = _point(X, con_el[k], con_w[k])
+        g = (x - px) * nx + (y - py) * ny - law[W_OFF]
         if g < gmin:
             gmin = g
-        if flags[l, k] != 0.0:
-            fn, ft = _contact_law(pt, pl, t, law, flags[l, k], slip[l, k], anchor[l, k])
+        if flags[k] != 0.0:
+            vx, vy = _point(V, con_el[k], con_w[k])
+            fn, ft = _contact_law(x, y, vx, vy, pl, t, law, flags[k], slip[k], anchor[k])
             fx, fy = nx * fn - ny * ft, ny * fn + nx * ft
             fn_s += fn
             ft_s += ft
             fx_s += fx
             fy_s += fy
-            mz += pt[0] * fy - pt[1] * fx
-    out[l, 1], out[l, 2], out[l, 3], out[l, 4], out[l, 5], out[l, 6] = gmin, fn_s, ft_s, fx_s, fy_s, mz
+            mz += x * fy - y * fx
+    return gmin, fn_s, ft_s, fx_s, fy_s, mz
 
 
 @njit
-def lip_readout(q, v, t, idx, ref, bidx, bref, apl, aal, Sd, S, pl, law, flags, slip, anchor, cap_height,
-                out, last_gap):
+def lip_readout(q, v, t, idx, ref, bidx, bref, apl, aal, smp_el, smp_w, con_el, con_w, pl, law, flags, slip,
+                anchor, cap_height, out, last_gap):
     """Per lip (rows of ``out``): half chamber volume [m^3], seal gap [m], normal and tangential
     contact force [N], contact resultant ``(F_x, F_y, M_z)`` [N, N, N m]; the seal gaps are also
-    kept in ``last_gap`` (the contact-set update skips lips far from the plane)."""
-    m = Sd.shape[0]
-    hb, pt = np.empty(6), np.empty(4)
-    a0, ax = np.empty(2), np.empty(2)
+    kept in ``last_gap`` (the contact-set update skips lips far from the plane). The chamber is
+    bounded by the centre-line samples ``(smp_el, smp_w)``."""
+    n_nodes, m = idx.shape[1], smp_el.shape[0]
+    X, V = np.empty((n_nodes, 4)), np.empty((n_nodes, 4))
     sx, sy = np.empty(m), np.empty(m)
     wx, wy = np.empty(m + 3), np.empty(m + 3)
-    p = np.empty(2)
+    a0, ax, p = np.empty(2), np.empty(2), np.empty(2)
     p[0], p[1] = pl[P_X] + pl[P_VX] * t, pl[P_Y] + pl[P_VY] * t
     nrm = pl[P_NX:P_NY + 1]
     for l in range(idx.shape[0]):
-        _holder(q, v, bidx, bref, l, hb)
-        _axis(hb, apl, aal, l, a0, ax)
-        _centre_line(q, idx, ref, Sd, l, sx, sy)
+        _gather(q, v, idx, ref, l, X, V)
+        hb = _holder(q, v, bidx, bref, l)
+        cs, sn = math.cos(hb[2]), math.sin(hb[2])
+        a0[0] = hb[0] + cs * apl[l, 0] - sn * apl[l, 1]
+        a0[1] = hb[1] + sn * apl[l, 0] + cs * apl[l, 1]
+        ax[0], ax[1] = math.cos(aal[l] + hb[2]), math.sin(aal[l] + hb[2])
+        for i in range(m):
+            sx[i], sy[i] = _point(X, smp_el[i], smp_w[i])
         out[l, 0] = _half_volume(sx, sy, m, a0, ax, p, nrm, law[W_OFF], cap_height, wx, wy)
-        _contact_readout(q, v, idx, ref, S, pl, t, law, flags, slip, anchor, l, pt, out)
-        last_gap[l] = out[l, 1]
+        gmin, fn, ft, fx, fy, mz = _contact_readout(X, V, con_el, con_w, pl, t, law, flags[l], slip[l], anchor[l])
+        out[l, 1], out[l, 2], out[l, 3], out[l, 4], out[l, 5], out[l, 6] = gmin, fn, ft, fx, fy, mz
+        last_gap[l] = gmin
 
 
 # ============================================================================= kernels: suction
@@ -618,7 +593,7 @@ class LipLoads:
 
     def finish(self, mbs) -> None:
         """Index arrays of the assembled system (call after every ``mbs.Assemble()``)."""
-        from cupmech.model.lip import _dense_interp, hermite_weights
+        from cupmech.model.lip import _dense_points
 
         lips = self.lips
         for lp in lips:
@@ -635,13 +610,12 @@ class LipLoads:
         self.lidx = (base + np.arange(len(lips) * n * 4, dtype=np.int64)).reshape(len(lips), n, 4)
         fp = np.array(l0.foundation_points, dtype=float)          # (ng, 4): element, xi, k, c
         h = l0.section.length / len(l0.cables)
-        self.fnd_el = fp[:, 0].astype(np.int64)
-        self.fnd_w = np.array([hermite_weights(float(xi), h) for xi in fp[:, 1]])
+        self.fnd_el, self.fnd_w = _point_weights([(int(e), xi) for e, xi in fp[:, :2]], h)
         self.fnd_k, self.fnd_c = fp[:, 2].copy(), fp[:, 3].copy()
         self.fnd_p = np.stack([np.asarray(lp.foundation_local, dtype=float) for lp in lips])   # (L, ng, 2)
         self.fnd_e = np.stack([np.asarray(lp.foundation_direction, dtype=float) for lp in lips])
-        self.S = np.ascontiguousarray(l0._interp())
-        self.Sd = _dense_interp(len(l0.cables), h)
+        self.con_el, self.con_w = _point_weights(l0.contact_points, h)
+        self.smp_el, self.smp_w = _point_weights(_dense_points(len(l0.cables), h), h)
         self.apl = np.stack([np.asarray(lp.axis_point_local, dtype=float) for lp in lips])
         self.aal = np.array([lp.axis_angle_local for lp in lips])
         self.side = np.array([float(lp.side) for lp in lips])
@@ -652,8 +626,8 @@ class LipLoads:
         self.cap_height = 0.5 * l0.section.thickness + l0.section.length
         self.h = h
         self.F = np.zeros(base + self.idx.size)
-        nc_w = int(max(np.count_nonzero(self.S, axis=1).max(), 1))
-        self._T = np.zeros((len(lips) * (len(self.fnd_el) * 121 + self.S.shape[0] * 4 * nc_w * nc_w), 3))
+        nc_w = int(max(np.count_nonzero(self.con_w, axis=1).max(), 1))
+        self._T = np.zeros((len(lips) * (len(self.fnd_el) * 121 + len(self.con_el) * 4 * nc_w * nc_w), 3))
         self.readouts = np.zeros((len(lips), 7))
         self._jac = _exudyn().MatrixContainer()
         self._ready = True
@@ -662,8 +636,8 @@ class LipLoads:
     def forces(self, q, v, t) -> np.ndarray:
         """The loads object's generalized forces at the state ``q``, ``v`` and time ``t`` [s]."""
         lip_forces(q, v, float(t), self.idx, self.ref, self.bidx, self.bref, self.lidx, self.lbidx, self.fnd_el,
-                   self.fnd_w, self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.S, self.pl, self.law, self.flags,
-                   self.slip, self.anchor, self.f_grav, self.f_press, self.F)
+                   self.fnd_w, self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.con_el, self.con_w, self.pl, self.law,
+                   self.flags, self.slip, self.anchor, self.f_grav, self.f_press, self.F)
         return self.F
 
     def apply(self, mbs, q, v, t) -> None:
@@ -685,8 +659,8 @@ class LipLoads:
         sd = mbs.systemData
         cnt = lip_jacobian(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), -float(f_ode2), -float(f_ode2_t),
                            self.idx, self.ref, self.bidx, self.bref, self.lidx, self.lbidx, self.fnd_el, self.fnd_w,
-                           self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.S, self.pl, self.law, self.flags,
-                           self.slip, self._T)
+                           self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.con_el, self.con_w, self.pl, self.law,
+                           self.flags, self.slip, self._T)
         self._jac.SetWithSparseMatrixCSR(self.F.size, self.F.size, self._T[:cnt], useDenseMatrix=False)
         return self._jac
 
@@ -696,17 +670,17 @@ class LipLoads:
         (contact changes, and stick/slip changes with :attr:`count_friction`)."""
         from cupmech.model.lip import _SKIP_GAP, STICK_VELOCITY
 
-        return int(update_contact_sets(q, v, float(t), self.idx, self.ref, self.S, self.pl, self.law, self.flags,
-                                       self.slip, self.anchor, self.last_gap, _SKIP_GAP, STICK_VELOCITY,
+        return int(update_contact_sets(q, v, float(t), self.idx, self.ref, self.con_el, self.con_w, self.pl, self.law,
+                                       self.flags, self.slip, self.anchor, self.last_gap, _SKIP_GAP, STICK_VELOCITY,
                                        self.count_friction))
 
     def readout(self, q, v, t) -> np.ndarray:
         """Per lip (rows): half chamber volume [m^3], seal gap [m], normal and tangential contact
         force [N], contact resultant ``(F_x, F_y, M_z about the origin)`` [N, N, N m] at the
         state ``q``, ``v`` and time ``t`` [s] (:meth:`cupmech.model.lip.LipHandle.readout` of each lip)."""
-        lip_readout(q, v, float(t), self.idx, self.ref, self.bidx, self.bref, self.apl, self.aal, self.Sd, self.S,
-                    self.pl, self.law, self.flags, self.slip, self.anchor, self.cap_height, self.readouts,
-                    self.last_gap)
+        lip_readout(q, v, float(t), self.idx, self.ref, self.bidx, self.bref, self.apl, self.aal, self.smp_el,
+                    self.smp_w, self.con_el, self.con_w, self.pl, self.law, self.flags, self.slip, self.anchor,
+                    self.cap_height, self.readouts, self.last_gap)
         return self.readouts
 
     def set_pressure(self, q, dp) -> np.ndarray:
@@ -736,6 +710,14 @@ def _body_node(mbs, body) -> int:
     if node is None:
         raise CupmechInputError("LipLoads: lips must be clamped to rigid bodies, not the ground")
     return int(node)
+
+
+def _point_weights(points, h: float):
+    """``(element (k,), Hermite weights (k, 4))`` of lip points ``[(element, xi [m]), ...]``."""
+    from cupmech.model.lip import hermite_weights
+
+    el = np.array([e for e, _ in points], dtype=np.int64)
+    return el, np.array([hermite_weights(float(xi), h) for _, xi in points]).reshape(-1, 4)
 
 
 def _weight_loads(lp) -> np.ndarray:

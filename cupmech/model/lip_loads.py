@@ -187,31 +187,35 @@ def lip_forces(q, v, t, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k,
 
 
 # ============================================================================= kernels: Jacobian
+# A lip's Jacobian is summed into a dense block over its 4 n coordinates and its holder's 3
+# (block index 4 i + c for node i, 4 n + c for the holder), whose non-zero entries are handed
+# to Exudyn: a third of the triplets of one block per spring, and no duplicates to sort.
 @njit
-def _point_dofs(lidx, l, e, w, dof, wt):
-    """The 8 local indices of element ``e``'s coordinates (x, y of the 4 weights) and the
-    weight of each (``dof``, ``wt``)."""
+def _element_dofs(e, w, dof, wt):
+    """Block indices of element ``e``'s 8 coordinates (x, y of each of the 4 weights) and the
+    weight of each."""
     for a in range(2):
         for b in range(2):
             m = 2 * (2 * a + b)
-            dof[m], dof[m + 1] = lidx[l, e + a, 2 * b], lidx[l, e + a, 2 * b + 1]
+            dof[m], dof[m + 1] = 4 * (e + a) + 2 * b, 4 * (e + a) + 2 * b + 1
             wt[m] = wt[m + 1] = w[2 * a + b]
 
 
 @njit
-def _foundation_jacobian(X, V, hb, lidx, lbidx, l, fnd_el, fnd_w, fnd_k, fnd_c, p, er, fq, fv, T, n):
-    """Append a lip's foundation Jacobian ``fq dQ/dq + fv dQ/dv`` as triplets; a spring's 11
-    coordinates are its element's 8 and the holder's 3."""
+def _foundation_jacobian(X, V, hb, fnd_el, fnd_w, fnd_k, fnd_c, p, er, fq, fv, J):
+    """Add a lip's foundation Jacobian ``fq dQ/dq + fv dQ/dv`` to its block ``J``; a spring's
+    11 coordinates are its element's 8 and the holder's 3."""
     cs, sn = math.cos(hb[2]), math.sin(hb[2])
     ax, ay = cs * er[0] - sn * er[1], sn * er[0] + cs * er[1]
     dof, wt = np.empty(11, dtype=np.int64), np.empty(8)
     vec, gq, gv, dvec = np.empty(11), np.empty(11), np.empty(11), np.empty(11)
-    dof[8], dof[9], dof[10] = lbidx[l, 0], lbidx[l, 1], lbidx[l, 2]
+    hold = J.shape[0] - 3
+    dof[8], dof[9], dof[10] = hold, hold + 1, hold + 2
     for g in range(fnd_el.shape[0]):
         k, c = fnd_k[g], fnd_c[g]
         f, rpx, rpy, dx, dy, dvx, dvy = _spring(X, V, fnd_el[g], fnd_w[g], hb, cs, sn, p[g], ax, ay, k, c)
         gamma = -rpy * ax + rpx * ay
-        _point_dofs(lidx, l, fnd_el[g], fnd_w[g], dof, wt)
+        _element_dofs(fnd_el[g], fnd_w[g], dof, wt)
         for m in range(0, 8, 2):
             # Q of the cable = -w a F; dF/dx_1 = k w a; d(-w a)/dtheta = -w perp(a)
             vec[m], vec[m + 1] = -wt[m] * ax, -wt[m] * ay
@@ -227,17 +231,13 @@ def _foundation_jacobian(X, V, hb, lidx, lbidx, l, fnd_el, fnd_w, fnd_k, fnd_c, 
         dvec[8], dvec[9], dvec[10] = -ay, ax, 0.0
         for i in range(11):
             for j in range(11):
-                x = fq * vec[i] * gq[j] + fv * vec[i] * gv[j]
-                if j == 10:
-                    x += fq * dvec[i] * f
-                T[n, 0], T[n, 1], T[n, 2] = dof[i], dof[j], x
-                n += 1
-    return n
+                J[dof[i], dof[j]] += fq * vec[i] * gq[j] + fv * vec[i] * gv[j]
+            J[dof[i], dof[10]] += fq * dvec[i] * f
 
 
 @njit
-def _contact_jacobian(lidx, l, con_el, con_w, pl, law, flags, slip, fq, fv, T, n):
-    """Append a lip's contact Jacobian (points in contact) as triplets."""
+def _contact_jacobian(con_el, con_w, pl, law, flags, slip, fq, fv, J):
+    """Add a lip's contact Jacobian (points in contact) to its block ``J``."""
     nx, ny = pl[P_NX], pl[P_NY]
     tx, ty = -ny, nx
     dof, wt = np.empty(8, dtype=np.int64), np.empty(8)
@@ -257,14 +257,24 @@ def _contact_jacobian(lidx, l, con_el, con_w, pl, law, flags, slip, fq, fv, T, n
                 dft_q = -st * law[W_KT] * ts - sg * law[W_MU] * dfn_q
                 dft_v = -st * law[W_DT] * ts - sg * law[W_MU] * dfn_v
                 kq[r, s] = fq * (nr * dfn_q + tr * dft_q) + fv * (nr * dfn_v + tr * dft_v)
-        _point_dofs(lidx, l, con_el[p], con_w[p], dof, wt)
+        _element_dofs(con_el[p], con_w[p], dof, wt)
         for i in range(8):
-            if wt[i] == 0.0:
-                continue
-            for j in range(8):
-                if wt[j] != 0.0:
-                    T[n, 0], T[n, 1], T[n, 2] = dof[i], dof[j], wt[i] * wt[j] * kq[i % 2, j % 2]
-                    n += 1
+            if wt[i] != 0.0:
+                for j in range(8):
+                    if wt[j] != 0.0:
+                        J[dof[i], dof[j]] += wt[i] * wt[j] * kq[i % 2, j % 2]
+
+
+@njit
+def _emit(J, lidx, lbidx, l, T, n):
+    """Append the non-zero entries of lip ``l``'s block ``J`` as local-index triplets."""
+    m = J.shape[0] - 3
+    for i in range(J.shape[0]):
+        ri = lidx[l, i // 4, i % 4] if i < m else lbidx[l, i - m]
+        for j in range(J.shape[1]):
+            if J[i, j] != 0.0:
+                T[n, 0], T[n, 1], T[n, 2] = ri, (lidx[l, j // 4, j % 4] if j < m else lbidx[l, j - m]), J[i, j]
+                n += 1
     return n
 
 
@@ -276,13 +286,15 @@ def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w,
     returns their number."""
     n_nodes = idx.shape[1]
     X, V = np.empty((n_nodes, 4)), np.empty((n_nodes, 4))
+    J = np.empty((4 * n_nodes + 3, 4 * n_nodes + 3))
     n = 0
     for l in range(idx.shape[0]):
         _gather(q, v, idx, ref, l, X, V)
         hb = _holder(q, v, bidx, bref, l)
-        n = _foundation_jacobian(X, V, hb, lidx, lbidx, l, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p[l], fnd_e[l], fq, fv,
-                                 T, n)
-        n = _contact_jacobian(lidx, l, con_el, con_w, pl, law, flags[l], slip[l], fq, fv, T, n)
+        J[:] = 0.0
+        _foundation_jacobian(X, V, hb, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p[l], fnd_e[l], fq, fv, J)
+        _contact_jacobian(con_el, con_w, pl, law, flags[l], slip[l], fq, fv, J)
+        n = _emit(J, lidx, lbidx, l, T, n)
     return n
 
 
@@ -626,8 +638,7 @@ class LipLoads:
         self.cap_height = 0.5 * l0.section.thickness + l0.section.length
         self.h = h
         self.F = np.zeros(base + self.idx.size)
-        nc_w = int(max(np.count_nonzero(self.con_w, axis=1).max(), 1))
-        self._T = np.zeros((len(lips) * (len(self.fnd_el) * 121 + len(self.con_el) * 4 * nc_w * nc_w), 3))
+        self._T = np.zeros((len(lips) * (4 * n + 3) ** 2, 3))
         self.readouts = np.zeros((len(lips), 7))
         self._jac = _exudyn().MatrixContainer()
         self._ready = True

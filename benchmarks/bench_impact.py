@@ -13,7 +13,12 @@ one ``--rounds`` times, and reports the ratio of the medians (the machines are s
 noisy: interleaving exposes both to the same load). ``--paired N`` (with ``--baseline``) runs
 both in two warm worker processes, the same impact one after the other in ABBA order, ``N``
 pairs per case, and reports the median of the pairs' ratios (robust against the machine's
-speed drifting within minutes). ``--out FILE`` writes the JSON.
+speed drifting within minutes); ``--fidelity full`` pairs the full model instead of the reduced
+one (both grippers; the baseline needs no environment of its own, the workers run with this
+interpreter and the baseline's package on ``PYTHONPATH``). ``--profile`` splits one full
+MD-Gripper impact (70 deg, (0.3, -0.5) m/s, phi_e = 0) into Exudyn's own time and the
+Python user functions (and, with ``--baseline``, the baseline's). ``--out FILE`` writes the
+JSON.
 """
 
 from __future__ import annotations
@@ -84,32 +89,34 @@ def _run_elsewhere(root: str, repeats: int) -> list:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def _serve() -> None:
-    """Worker of ``--paired``: warm up, then run one reduced impact per request line
+def _serve(fidelity: str = "reduced") -> None:
+    """Worker of ``--paired``: warm up, then run one impact of ``fidelity`` per request line
     ``"<gripper> <case index>"`` on stdin and answer its wall time [ms] (and outcome)."""
     from cupmech.simulate import simulate_impact
 
     kws = {}
     for g in ("md_gripper.toml", "conv_cups.toml"):
         kws[g] = _design_kwargs(g)
-        simulate_impact(**kws[g], phi_s=1.2, dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, fidelity="reduced")
+        simulate_impact(**kws[g], phi_s=1.2, dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, fidelity=fidelity)
     print("ready", flush=True)
     for line in sys.stdin:
         g, i = line.split()
         c = CASES[int(i)]
         t0 = time.perf_counter()
         r = simulate_impact(**kws[g], phi_s=math.radians(c["phi_s"]), dv_ys=c["dv_ys"], dv_zs=c["dv_zs"],
-                            phi_e=math.radians(c["phi_e"]), fidelity="reduced")
+                            phi_e=math.radians(c["phi_e"]), fidelity=fidelity)
         print(f"{1e3 * (time.perf_counter() - t0)!r} {r.outcome}", flush=True)
 
 
-def _paired(baseline: str, pairs: int) -> dict:
+def _paired(baseline: str, pairs: int, fidelity: str = "reduced") -> dict:
     """Paired comparison with the checkout ``baseline``: two warm worker processes (this
-    checkout's cupmech and the baseline's) run the same reduced impact one after the other,
-    in ABBA order, ``pairs`` times per case and gripper; the ratio of each pair's wall times
-    cancels the machine's slow drifts (shared machines change speed by 1.5x within minutes)."""
+    checkout's cupmech and the baseline's) run the same impact of ``fidelity`` one after the
+    other, in ABBA order, ``pairs`` times per case and gripper; the ratio of each pair's wall
+    times cancels the machine's slow drifts (shared machines change speed by 1.5x within
+    minutes)."""
     here = Path(__file__).resolve().parents[1]
-    code = f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_impact as b; b._serve()"
+    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_impact as b; "
+            f"b._serve({fidelity!r})")
     procs = {}
     for key, root in (("this", here), ("baseline", Path(baseline))):
         env = dict(os.environ, PYTHONPATH=str(root))
@@ -126,7 +133,7 @@ def _paired(baseline: str, pairs: int) -> dict:
         ms, outcome = p.stdout.readline().split()
         return float(ms), outcome
 
-    res = {}
+    res = {"fidelity": fidelity}
     try:
         for g in ("md_gripper.toml", "conv_cups.toml"):
             walls = {"this": [], "baseline": []}
@@ -146,8 +153,64 @@ def _paired(baseline: str, pairs: int) -> dict:
     finally:
         for p in procs.values():
             p.stdin.close()
-            p.wait(timeout=60)
+            p.wait(timeout=600)
     return res
+
+
+#: the user functions of the full model that Exudyn calls: (module, class, method) -> label;
+#: the Newton-residual loads and their Jacobian exist from the compiled lip loads on
+_CALLBACKS = {("cupmech.model.impact", "ImpactModel", "_prestep"): "pre_step",
+              ("cupmech.model.impact_full", "FullImpactModel", "_postnewton"): "post_newton",
+              ("cupmech.model.lip_loads", "LipLoads", "pre_newton"): "newton_residual_loads",
+              ("cupmech.model.lip_loads", "LipLoads", "jacobian"): "loads_jacobian"}
+
+
+def profile_split() -> dict:
+    """One full MD-Gripper impact (the first case, after a warm-up impact): its wall time [s],
+    the time in each Python user function Exudyn calls (:data:`_CALLBACKS`, timed by a wrapper,
+    so the split costs far less than a profiler would) and the rest, Exudyn's own (solver,
+    elements, factorization), and the solver's step, Newton-iteration and Jacobian counts."""
+    import importlib
+
+    from cupmech.simulate import simulate_impact
+
+    acc = {}
+    for (mod, cls, meth), label in _CALLBACKS.items():
+        try:
+            klass = getattr(importlib.import_module(mod), cls)
+        except (ImportError, AttributeError):
+            continue                                    # a checkout without that user function
+        fn = getattr(klass, meth)
+
+        def timed(*a, _fn=fn, _label=label, **k):
+            t0 = time.perf_counter()
+            try:
+                return _fn(*a, **k)
+            finally:
+                acc[_label] = acc.get(_label, 0.0) + time.perf_counter() - t0
+
+        setattr(klass, meth, timed)
+    kw = _design_kwargs("md_gripper.toml")
+    c = CASES[0]
+    args = dict(phi_s=math.radians(c["phi_s"]), dv_ys=c["dv_ys"], dv_zs=c["dv_zs"], phi_e=math.radians(c["phi_e"]),
+                fidelity="full")
+    simulate_impact(**kw, **args)
+    acc.clear()
+    t0 = time.perf_counter()
+    r = simulate_impact(**kw, **args)
+    wall = time.perf_counter() - t0
+    out = {"wall_s": wall, "steps": r.steps, "outcome": r.outcome, **{f"{k}_s": v for k, v in acc.items()}}
+    out["exudyn_and_build_s"] = wall - sum(acc.values())
+    return out
+
+
+def _profile_elsewhere(root: str) -> dict:
+    """:func:`profile_split` with the cupmech package of the checkout ``root`` (a subprocess)."""
+    env = dict(os.environ, PYTHONPATH=str(root))
+    code = (f"import sys, json; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_impact as b; "
+            "print(json.dumps(b.profile_split()))")
+    out = subprocess.run([sys.executable, "-c", code], env=env, cwd=root, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def _git_head(root) -> str:
@@ -166,6 +229,10 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds with --baseline")
     ap.add_argument("--paired", type=int, default=0, metavar="N",
                     help="with --baseline: N ABBA pairs per case in two warm workers instead of rounds")
+    ap.add_argument("--fidelity", choices=("reduced", "full"), default="reduced",
+                    help="with --paired: the model the workers compare (full: both grippers' full model)")
+    ap.add_argument("--profile", action="store_true",
+                    help="split one full MD-Gripper impact into Exudyn and the Python user functions")
     ap.add_argument("--out", default=None, help="write the results (JSON) here")
     args = ap.parse_args(argv)
     import platform
@@ -184,7 +251,7 @@ def main(argv=None) -> int:
     comparison = None
     if args.baseline and args.paired:
         comparison = {"baseline": str(args.baseline), "baseline_commit": _git_head(args.baseline),
-                      "paired": _paired(args.baseline, args.paired)}
+                      "paired": _paired(args.baseline, args.paired, args.fidelity)}
         out.extend(_reduced_pair(args.repeats))
     elif args.baseline:
         rounds = {"this": [], "baseline": []}
@@ -203,6 +270,13 @@ def main(argv=None) -> int:
         out.extend(_reduced_pair(args.repeats))
     if not args.no_full:
         out.append(bench("full", "md_gripper.toml", 1))
+        out.append(bench("full", "conv_cups.toml", 1))
+    profile = None
+    if args.profile:
+        profile = {"this": profile_split()}
+        if args.baseline:
+            profile["baseline"] = _profile_elsewhere(args.baseline)
+        print(json.dumps(profile))
     meta["load_end"] = os.getloadavg()[0]
     for o in out:
         print(json.dumps(o))
@@ -213,6 +287,8 @@ def main(argv=None) -> int:
         doc = dict(meta, results=out)
         if comparison:
             doc["comparison"] = comparison
+        if profile:
+            doc["profile"] = profile
         Path(args.out).write_text(json.dumps(doc, indent=1) + "\n")
     return 0
 

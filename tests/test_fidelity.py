@@ -65,7 +65,8 @@ def test_full_timed_network_integrates_elapsed_time_once():
 def test_full_builds_lips_only_near_the_surface_and_keeps_the_mass():
     """MD-Gripper at phi_e = 0: only the middle cups start within the build margin (the side
     cups' lowest lip points are 2.29 mm up); the holders give their lips' mass to the ANCF
-    cables, so the Exudyn mass of the system is the design's."""
+    cables (the root elements in Exudyn, the others in the lips' loads object), so the Exudyn
+    mass of the system is the design's."""
     from exudyn.itemInterface import ObjectANCFCable2D  # noqa: F401  (Exudyn present)
 
     m, d = _full_model("md_gripper.toml")
@@ -79,6 +80,10 @@ def test_full_builds_lips_only_near_the_surface_and_keeps_the_mass():
             total += o["mass"]
         elif o["objectType"] == "ANCFCable2D":
             total += o["massPerLength"] * o["length"]
+    loads = m._lip_loads(mbs)
+    M = np.asarray(mbs.GetObject(loads.obj)["massMatrix"].Convert2DenseMatrix())
+    x_dofs = loads.lidx[:, :, 0].ravel()                 # a unit x-translation of every lip node
+    total += float(M[np.ix_(x_dofs, x_dofs)].sum())
     assert total == pytest.approx(d["quad"].mass.system, rel=1e-12)
 
 

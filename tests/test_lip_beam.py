@@ -699,12 +699,14 @@ def _lips_on_a_moving_holder(compiled: bool, plane):
 
 
 def test_lip_compiled_loads_equal_the_exudyn_items():
-    """The lips' foundation, contact (every contact/stick/slip state), suction and weight as one
-    compiled LipLoads object give the residual of the Exudyn items (LinearSpringDamper,
-    symbolic CartesianSpringDamper, LoadForceVector, LoadMassProportional) to round-off, at a
-    random state of a tilted, moving holder against an inclined plane moving at constant
-    velocity, and their analytic Jacobian is Exudyn's finite-difference one to its truncation
-    error (relative 1e-6 in the stiffness, 1e-4 in the damping part)."""
+    """The lips' foundation, contact (every contact/stick/slip state), suction, weight and the
+    ANCF elements after the root's as one compiled LipLoads object give the residual and the
+    mass matrix of the Exudyn items (LinearSpringDamper, symbolic CartesianSpringDamper,
+    LoadForceVector, LoadMassProportional, ObjectANCFCable2D) to round-off, at a random state of
+    a tilted, moving holder against an inclined plane moving at constant velocity, and their
+    analytic Jacobian is Exudyn's (finite differences for the connectors, automatic
+    differentiation for the cables) to the differences' truncation error (relative 1e-6 in the
+    stiffness, 1e-4 in the damping part)."""
     import exudyn as exu
 
     plane = Plane(point=(0.0, 0.0), normal=(math.sin(0.2), math.cos(0.2)), velocity=(0.3, 0.0))
@@ -741,12 +743,46 @@ def test_lip_compiled_loads_equal_the_exudyn_items():
             loads.apply(mbs, q, v, t)
         solver.ComputeODE2RHS(mbs)
         res = np.asarray(solver.GetSystemResidual())[:n].copy()
+        solver.ComputeMassMatrix(mbs)
+        mass = np.asarray(solver.GetSystemMassMatrix())[:n, :n].copy()
         jac = []
         for fq, fv in ((1.0, 0.0), (0.0, 1.0)):
             solver.ComputeJacobianODE2RHS(mbs, fq, fv, 0.0)
             jac.append(np.asarray(solver.GetSystemJacobian())[:n, :n].copy())
-        out.append((res, jac))
-    (r_items, j_items), (r_comp, j_comp) = out
+        out.append((res, jac, mass))
+    (r_items, j_items, m_items), (r_comp, j_comp, m_comp) = out
     assert np.max(np.abs(r_comp - r_items)) <= 1e-12 * np.max(np.abs(r_items))
+    assert np.max(np.abs(m_comp - m_items)) <= 1e-12 * np.max(np.abs(m_items))
     for a, b, tol in zip(j_items, j_comp, (1e-6, 1e-4)):
         assert np.max(np.abs(b - a)) <= tol * np.max(np.abs(a))
+
+
+def test_lip_compiled_cable_jacobian_equals_central_differences():
+    """The compiled ANCF cable element's analytic Jacobian (axial and bending terms, with their
+    strain-rate damping) equals central differences of its left-hand side, entry by entry
+    (relative 1e-6 per column), at a strongly bent and stretched element state."""
+    from cupmech.model import lip_loads as LL
+
+    h = SEC.length / N_EL
+    ca, cb = LL._cable_points(h)
+    beam = np.array([SEC.EI, SEC.EA, 1e-3 * SEC.EI, 1e-3 * SEC.EA])
+    rng = np.random.default_rng(3)
+    qe = np.array([0.0, 0.0, 1.0, 0.0, h, 0.0, 1.0, 0.0]) + 0.05 * h * rng.standard_normal(8)
+    qe[[2, 3, 6, 7]] += 0.1 * rng.standard_normal(4)
+    ve = rng.standard_normal(8)
+    jac, fp, fm = np.empty((8, 8)), np.empty(8), np.empty(8)
+    for fq, fv in ((1.0, 0.0), (0.0, 1.0)):
+        LL._cable_jacobian(qe, ve, ca, cb, beam, fq, fv, jac)
+        num = np.empty((8, 8))
+        for k in range(8):
+            eps = 1e-7 * (h if k % 4 < 2 else 1.0) if fq else 1e-2     # the lhs is linear in v
+            d = np.zeros(8)
+            d[k] = eps
+            if fq:
+                LL._cable_lhs(qe + d, ve, ca, cb, beam, fp)
+                LL._cable_lhs(qe - d, ve, ca, cb, beam, fm)
+            else:
+                LL._cable_lhs(qe, ve + d, ca, cb, beam, fp)
+                LL._cable_lhs(qe, ve - d, ca, cb, beam, fm)
+            num[:, k] = (fp - fm) / (2.0 * eps)
+        assert np.all(np.max(np.abs(jac - num), axis=0) <= 1e-6 * np.max(np.abs(num), axis=0))

@@ -23,7 +23,7 @@ from cupmech.errors import CupmechInputError
 __all__ = [
     "exudyn", "new_system", "dynamic_settings", "static_settings", "rot2", "perp", "unit2",
     "body_node", "body_frame", "keep_alive", "rigid_marker", "body_point_global",
-    "snapshot_state", "restore_state", "set_node_initial_values", "add_generalized_forces", "zero_sparse_matrix",
+    "snapshot_state", "restore_state", "set_node_initial_values", "add_generalized_forces",
 ]
 
 
@@ -265,11 +265,3 @@ def add_generalized_forces(mbs, nodes) -> int:
     return int(mbs.AddObject(ObjectGenericODE2(nodeNumbers=[int(k) for k in nodes], massMatrix=zero,
                                                 stiffnessMatrix=zero, forceVector=[0.0] * n)))
 
-
-def zero_sparse_matrix(n: int):
-    """An all-zero ``n x n`` Exudyn ``MatrixContainer`` in sparse (triplet) form: the mass matrix
-    of an ``ObjectGenericODE2`` that only carries forces, without the dense n^2 entries."""
-    exu = exudyn()
-    m = exu.MatrixContainer()
-    m.SetWithSparseMatrixCSR(int(n), int(n), np.zeros((0, 3)), useDenseMatrix=False)
-    return m

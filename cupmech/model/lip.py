@@ -582,7 +582,7 @@ class _Cantilever:
 def add_cantilever(mbs, *, body, root_local, angle_local, length, n_elements, EI, EA, rho_A,
                    bending_damping=0.0, axial_damping=0.0, foundation_direction_local=None,
                    foundation_stiffness=None, foundation_points: int = 2,
-                   foundation_damping_factor: float = 0.0) -> _Cantilever:
+                   foundation_damping_factor: float = 0.0, exudyn_elements: int | None = None) -> _Cantilever:
     """Straight ANCF cantilever clamped to ``body`` (the building block of the lip).
 
     Parameters
@@ -608,6 +608,10 @@ def add_cantilever(mbs, *, body, root_local, angle_local, length, n_elements, EI
         the nodes (trapezoidal rule, for the convergence comparison).
     foundation_damping_factor : float
         Stiffness-proportional damping factor beta [s] of the foundation springs.
+    exudyn_elements : int, optional
+        Only the first ``exudyn_elements`` elements from the root become ``ObjectANCFCable2D``
+        (the root element carries the clamp); the nodes of all are added, the other elements are
+        left to the caller (:class:`cupmech.model.lip_loads.LipLoads`). Default: all.
     """
     from exudyn.itemInterface import (
         MarkerBodyRigid, NodePoint2DSlope1, ObjectANCFCable2D, ObjectConnectorLinearSpringDamper,
@@ -636,10 +640,11 @@ def add_cantilever(mbs, *, body, root_local, angle_local, length, n_elements, EI
         nodes.append(mbs.AddNode(NodePoint2DSlope1(
             referenceCoordinates=[x[0], x[1], d_g[0], d_g[1]],
             initialVelocities=[vel[0], vel[1], dvel[0], dvel[1]])))
+    n_exu = n_el if exudyn_elements is None else max(1, min(int(exudyn_elements), n_el))
     cables = [mbs.AddObject(ObjectANCFCable2D(
         nodeNumbers=[nodes[i], nodes[i + 1]], length=h, massPerLength=rho_A, bendingStiffness=EI,
         axialStiffness=EA, bendingDamping=bending_damping, axialDamping=axial_damping))
-        for i in range(n_el)]
+        for i in range(n_exu)]
 
     m_body = _exu.rigid_marker(mbs, body, root_local, angle_local)
     m_beam = mbs.AddMarker(MarkerBodyRigid(bodyNumber=cables[0], localHT=exu.HT(translation=[0.0, 0.0, 0.0])))
@@ -721,12 +726,21 @@ class LipHandle:
     foundation_local: list = None
     foundation_direction: tuple = None
     gravity: tuple = None
+    #: with compiled loads, the elements after the root's are left to LipLoads too:
+    #: ``(EI [N m^2], EA [N], bending damping [N m^2 s], axial damping [N s])``
+    beam: tuple = None
 
     # -- state access ------------------------------------------------------------------
     @property
     def edge_node(self) -> int:
         """Node number of the lip edge (tip)."""
         return self.nodes[-1]
+
+    @property
+    def n_elements(self) -> int:
+        """ANCF elements of this side (``cables`` holds the Exudyn ones; with compiled loads only
+        the root element's)."""
+        return len(self.nodes) - 1
 
     def _finish(self, mbs) -> None:
         """Cache reference coordinates and ODE2 indices (call after ``mbs.Assemble()``)."""
@@ -767,7 +781,7 @@ class LipHandle:
     def _interp(self) -> np.ndarray:
         """Matrix S (n_c, n_nodes*4) with contact point positions = S @ q (x and y separately)."""
         if getattr(self, "_S", None) is None:
-            h = self.section.length / len(self.cables)
+            h = self.section.length / self.n_elements
             S = np.zeros((len(self.contact_points), 2 * len(self.nodes)))   # weights of (pos, slope) per node
             for k, (e, xi) in enumerate(self.contact_points):
                 S[k, 2 * e:2 * e + 4] = hermite_weights(xi, h)
@@ -936,7 +950,7 @@ class LipHandle:
         if not math.isfinite(dp):
             raise CupmechInputError("dp: must be finite [Pa]")
         q = self._state_vectors(mbs, q, q)[0] if q is not None else self.node_state(mbs)[0]
-        h = self.section.length / len(self.cables)
+        h = self.section.length / self.n_elements
         t = q[:, 2:]
         norm = np.maximum(np.hypot(t[:, 0], t[:, 1]), 1e-300)
         c = -dp * self.section.width * h * self.side / norm
@@ -978,7 +992,7 @@ class LipHandle:
     def _dense(self, q) -> np.ndarray:
         """Centre-line samples (m, 2) from the root to the edge (``_CHAMBER_SAMPLES`` per element)."""
         if getattr(self, "_Sd", None) is None:
-            self._Sd = _dense_interp(len(self.cables), self.section.length / len(self.cables))
+            self._Sd = _dense_interp(self.n_elements, self.section.length / self.n_elements)
         return self._Sd @ q.reshape(-1, 2)
 
     def _half_volume(self, g) -> float:
@@ -1195,9 +1209,10 @@ def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, pla
         Gravitational acceleration [m/s^2] on the lip's own mass (mass-proportional load per
         element); none by default (0.4 g per side).
     compiled_loads : bool
-        Leave the foundation, contact, weight and pressure loads out of ``mbs`` and only record
-        them on the handle, for :class:`cupmech.model.lip_loads.LipLoads` (the same laws in one
-        compiled pass; needs ``active_set`` and a plane fixed or moving at constant velocity).
+        Leave the foundation, contact, weight and pressure loads, and all ANCF elements but the
+        root's (which carries the clamp), out of ``mbs`` and only record them on the handle, for
+        :class:`cupmech.model.lip_loads.LipLoads` (the same laws in one compiled pass; needs
+        ``active_set`` and a plane fixed or moving at constant velocity).
 
     Returns
     -------
@@ -1231,7 +1246,7 @@ def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, pla
         axial_damping=beta_d * sec.EA,
         foundation_direction_local=e_r if in_mbs else None,
         foundation_stiffness=sec.foundation_stiffness if in_mbs else None,
-        foundation_points=2, foundation_damping_factor=beta_d)
+        foundation_points=2, foundation_damping_factor=beta_d, exudyn_elements=1 if compiled_loads else None)
 
     h = cant.element_length
     law = (float(model.contact.stiffness), float(model.contact.damping), float(surface.contact.mu),
@@ -1255,7 +1270,8 @@ def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, pla
                          foundation_points=[(e, xi, kk, beta_d * kk) for e, xi, kk in layout],
                          foundation_local=[tuple(root + d_loc * (e * h + xi)) for e, xi, _ in layout],
                          foundation_direction=(float(e_r[0]), float(e_r[1])),
-                         gravity=None if gravity is None else (float(gravity[0]), float(gravity[1])), **handle)
+                         gravity=None if gravity is None else (float(gravity[0]), float(gravity[1])),
+                         beam=(sec.EI, sec.EA, beta_d * sec.EI, beta_d * sec.EA), **handle)
     connectors = []
     for e, xi in pts:
         if xi == h:

@@ -166,11 +166,11 @@ def _contact(X, V, G, con_el, con_w, pl, t, law, flags, slip, anchor):
 
 @njit
 def lip_forces(q, v, t, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e,
-               con_el, con_w, pl, law, flags, slip, anchor, f_grav, f_press, F):
+               con_el, con_w, pl, law, flags, slip, anchor, f_grav, f_press, cab_first, ca, cb, beam, F):
     """Generalized forces ``F`` (the ``ObjectGenericODE2``'s local vector) of all lips at the
     state ``q``, ``v`` (system ODE2 coordinates and velocities) and time ``t`` [s]: the
     step's constant nodal loads (weight ``f_grav`` (L, n, 4), pressure ``f_press`` (L, n, 2)),
-    the foundation and the contact."""
+    the foundation, the contact and the cable elements from ``cab_first`` on."""
     F[:] = 0.0
     n = idx.shape[1]
     X, V, G = np.empty((n, 4)), np.empty((n, 4)), np.empty((n, 4))
@@ -183,7 +183,162 @@ def lip_forces(q, v, t, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k,
         hb = _holder(q, v, bidx, bref, l)
         _foundation(X, V, G, hb, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p[l], fnd_e[l], qb)
         _contact(X, V, G, con_el, con_w, pl, t, law, flags[l], slip[l], anchor[l])
+        _cables(X, V, G, cab_first, ca, cb, beam)
         _scatter(F, lidx, lbidx, l, G, qb)
+
+
+# ============================================================================= kernels: ANCF cables
+# The elements after each lip's root element: Exudyn's ObjectANCFCable2D (axial strain |r'| - 1
+# at the 5 Gauss points of the order-9 rule, curvature (r' x r'')/|r'|^2 at the 3 of the order-5
+# rule, strain-rate damping), here with its analytic Jacobian instead of Exudyn's automatic
+# differentiation. ``ca`` rows: S'(4) and the integration factor of an axial point; ``cb``
+# rows: S'(4), S''(4) and the factor of a bending point; ``beam`` = (EI, EA, bending damping,
+# axial damping).
+@njit
+def _element_coords(X, e, out):
+    """The 8 element coordinates ``(r_0, r_0', r_1, r_1')`` of element ``e`` from ``X``."""
+    for a in range(2):
+        for c in range(4):
+            out[4 * a + c] = X[e + a, c]
+
+
+@njit
+def _cable_lhs(qe, ve, ca, cb, beam, f):
+    """Left-hand side (elastic and damping forces) of one cable element into ``f`` (8,)."""
+    EI, EA, Db, Da = beam[0], beam[1], beam[2], beam[3]
+    f[:] = 0.0
+    for p in range(ca.shape[0]):
+        rx0 = rx1 = rt0 = rt1 = 0.0
+        for j in range(4):
+            rx0 += ca[p, j] * qe[2 * j]
+            rx1 += ca[p, j] * qe[2 * j + 1]
+            rt0 += ca[p, j] * ve[2 * j]
+            rt1 += ca[p, j] * ve[2 * j + 1]
+        nrm = math.sqrt(rx0 * rx0 + rx1 * rx1)
+        force = EA * (nrm - 1.0) + Da * (rx0 * rt0 + rx1 * rt1) / nrm
+        c = ca[p, 4] * force / nrm
+        for j in range(4):
+            f[2 * j] += c * ca[p, j] * rx0
+            f[2 * j + 1] += c * ca[p, j] * rx1
+    for p in range(cb.shape[0]):
+        rx0 = rx1 = rxx0 = rxx1 = rt0 = rt1 = rxt0 = rxt1 = 0.0
+        for j in range(4):
+            rx0 += cb[p, j] * qe[2 * j]
+            rx1 += cb[p, j] * qe[2 * j + 1]
+            rxx0 += cb[p, 4 + j] * qe[2 * j]
+            rxx1 += cb[p, 4 + j] * qe[2 * j + 1]
+            rt0 += cb[p, j] * ve[2 * j]
+            rt1 += cb[p, j] * ve[2 * j + 1]
+            rxt0 += cb[p, 4 + j] * ve[2 * j]
+            rxt1 += cb[p, 4 + j] * ve[2 * j + 1]
+        g = rx0 * rx0 + rx1 * rx1
+        fc = rx0 * rxx1 - rx1 * rxx0
+        fc_t = (rt0 * rxx1 - rt1 * rxx0) + (rx0 * rxt1 - rx1 * rxt0)
+        g_t = 2.0 * (rx0 * rt0 + rx1 * rt1)
+        moment = EI * fc / g + Db * (fc_t * g - fc * g_t) / (g * g)
+        c = cb[p, 8] * moment
+        for j in range(4):
+            sx, sxx = cb[p, j], cb[p, 4 + j]
+            f[2 * j] += c * ((sx * rxx1 - sxx * rx1) / g - 2.0 * fc / (g * g) * rx0 * sx)
+            f[2 * j + 1] += c * ((-sx * rxx0 + sxx * rx0) / g - 2.0 * fc / (g * g) * rx1 * sx)
+
+
+@njit
+def _cables(X, V, G, first, ca, cb, beam):
+    """Subtract the left-hand side of a lip's elements ``first``.. from its generalized forces."""
+    qe, ve, f = np.empty(8), np.empty(8), np.empty(8)
+    for e in range(first, X.shape[0] - 1):
+        _element_coords(X, e, qe)
+        _element_coords(V, e, ve)
+        _cable_lhs(qe, ve, ca, cb, beam, f)
+        for a in range(2):
+            for c in range(4):
+                G[e + a, c] -= f[4 * a + c]
+
+
+@njit
+def _cable_jacobian(qe, ve, ca, cb, beam, fq, fv, J):
+    """``fq d(lhs)/dq + fv d(lhs)/dv`` of one cable element into ``J`` (8, 8)."""
+    EI, EA, Db, Da = beam[0], beam[1], beam[2], beam[3]
+    J[:] = 0.0
+    s = np.empty(4)
+    for p in range(ca.shape[0]):
+        rx = np.zeros(2)
+        rt = np.zeros(2)
+        for j in range(4):
+            for i in range(2):
+                rx[i] += ca[p, j] * qe[2 * j + i]
+                rt[i] += ca[p, j] * ve[2 * j + i]
+        nrm = math.sqrt(rx[0] * rx[0] + rx[1] * rx[1])
+        n0, n1 = rx[0] / nrm, rx[1] / nrm
+        eps_t = n0 * rt[0] + n1 * rt[1]
+        force = EA * (nrm - 1.0) + Da * eps_t
+        c = ca[p, 4]
+        s[:] = ca[p, :4]
+        for j in range(4):
+            for i in range(2):
+                ni = n0 if i == 0 else n1
+                for k in range(4):
+                    for m in range(2):
+                        nm = n0 if m == 0 else n1
+                        dN_q = s[k] * (EA * nm + Da * (rt[m] - eps_t * nm) / nrm)
+                        dN_v = s[k] * Da * nm
+                        geo = s[j] * s[k] * ((1.0 if i == m else 0.0) - ni * nm) / nrm
+                        J[2 * j + i, 2 * k + m] += c * (fq * (dN_q * s[j] * ni + force * geo) + fv * dN_v * s[j] * ni)
+    kp, b, hq = np.empty(8), np.empty(8), np.empty(8)
+    H = np.empty((8, 8))
+    for p in range(cb.shape[0]):
+        rx0 = rx1 = rxx0 = rxx1 = 0.0
+        for j in range(4):
+            rx0 += cb[p, j] * qe[2 * j]
+            rx1 += cb[p, j] * qe[2 * j + 1]
+            rxx0 += cb[p, 4 + j] * qe[2 * j]
+            rxx1 += cb[p, 4 + j] * qe[2 * j + 1]
+        g = rx0 * rx0 + rx1 * rx1
+        fc = rx0 * rxx1 - rx1 * rxx0
+        for j in range(4):
+            sx, sxx = cb[p, j], cb[p, 4 + j]
+            a0, a1 = sx * rxx1 - sxx * rx1, -sx * rxx0 + sxx * rx0          # df/dq
+            b[2 * j], b[2 * j + 1] = 2.0 * rx0 * sx, 2.0 * rx1 * sx          # dg/dq
+            kp[2 * j], kp[2 * j + 1] = a0 / g - fc * b[2 * j] / (g * g), a1 / g - fc * b[2 * j + 1] / (g * g)
+            hq[2 * j], hq[2 * j + 1] = a0, a1
+        # Hessian of kappa = f/g: Hf/g - (a b' + b a')/g^2 - f Hg/g^2 + 2 f b b'/g^3
+        for j in range(4):
+            for k in range(4):
+                hf = cb[p, j] * cb[p, 4 + k] - cb[p, 4 + j] * cb[p, k]
+                hg = 2.0 * cb[p, j] * cb[p, k]
+                for i in range(2):
+                    for m in range(2):
+                        r, q = 2 * j + i, 2 * k + m
+                        e_im = 0.0 if i == m else (1.0 if i == 0 else -1.0)
+                        H[r, q] = (hf * e_im / g - (hq[r] * b[q] + b[r] * hq[q]) / (g * g)
+                                   - fc * (hg if i == m else 0.0) / (g * g) + 2.0 * fc * b[r] * b[q] / (g * g * g))
+        kappa_t = 0.0
+        for r in range(8):
+            kappa_t += kp[r] * ve[r]
+        moment = EI * fc / g + Db * kappa_t
+        c = cb[p, 8]
+        for q in range(8):
+            hqt = 0.0
+            for r in range(8):
+                hqt += H[q, r] * ve[r]
+            dM_q = EI * kp[q] + Db * hqt
+            for r in range(8):
+                J[r, q] += c * (fq * (dM_q * kp[r] + moment * H[r, q]) + fv * Db * kp[r] * kp[q])
+
+
+@njit
+def _cables_jacobian(X, V, first, ca, cb, beam, fq, fv, Jl):
+    """Subtract a lip's elements' ``fq d(lhs)/dq + fv d(lhs)/dv`` from its block ``Jl``."""
+    qe, ve = np.empty(8), np.empty(8)
+    Je = np.empty((8, 8))
+    for e in range(first, X.shape[0] - 1):
+        _element_coords(X, e, qe)
+        _element_coords(V, e, ve)
+        _cable_jacobian(qe, ve, ca, cb, beam, fq, fv, Je)
+        for r in range(8):
+            for q in range(8):
+                Jl[4 * e + r, 4 * e + q] -= Je[r, q]
 
 
 # ============================================================================= kernels: Jacobian
@@ -280,10 +435,10 @@ def _emit(J, lidx, lbidx, l, T, n):
 
 @njit
 def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p, fnd_e,
-                 con_el, con_w, pl, law, flags, slip, T):
+                 con_el, con_w, pl, law, flags, slip, cab_first, ca, cb, beam, T):
     """Triplets ``(row, column, value)`` (the loads object's local indices ``lidx``, ``lbidx``)
-    of ``fq dQ/dq + fv dQ/dv`` of all lips' foundation and contact forces ``Q`` into ``T``;
-    returns their number."""
+    of ``fq dQ/dq + fv dQ/dv`` of all lips' foundation, contact and cable forces ``Q`` into
+    ``T``; returns their number."""
     n_nodes = idx.shape[1]
     X, V = np.empty((n_nodes, 4)), np.empty((n_nodes, 4))
     J = np.empty((4 * n_nodes + 3, 4 * n_nodes + 3))
@@ -294,6 +449,7 @@ def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w,
         J[:] = 0.0
         _foundation_jacobian(X, V, hb, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p[l], fnd_e[l], fq, fv, J)
         _contact_jacobian(con_el, con_w, pl, law, flags[l], slip[l], fq, fv, J)
+        _cables_jacobian(X, V, cab_first, ca, cb, beam, fq, fv, J)
         n = _emit(J, lidx, lbidx, l, T, n)
     return n
 
@@ -558,16 +714,17 @@ class LipLoads:
         self.lips += lips
         self._holders = list(dict.fromkeys(_body_node(mbs, lp.body) for lp in self.lips))
         nodes = self._holders + [nd for lp in self.lips for nd in lp.nodes]
-        n = 3 * len(self._holders) + 4 * sum(len(lp.nodes) for lp in self.lips)
-        from cupmech.model._exu import zero_sparse_matrix
-
+        nn = len(self.lips[0].nodes)
+        base = 3 * len(self._holders)
+        n = base + 4 * nn * len(self.lips)
+        mass = _mass_matrix(self.lips, (base + np.arange(n - base)).reshape(len(self.lips), nn, 4), n)
         if self.obj is None:
-            self.obj = int(mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, massMatrix=zero_sparse_matrix(n),
-                                                           forceVector=[0.0] * n, jacobianUserFunction=self.jacobian)))
+            self.obj = int(mbs.AddObject(ObjectGenericODE2(nodeNumbers=nodes, massMatrix=mass, forceVector=[0.0] * n,
+                                                           jacobianUserFunction=self.jacobian)))
             mbs.SetPreNewtonResidualUserFunction(self.pre_newton)
         else:
             mbs.SetObjectParameter(self.obj, "nodeNumbers", nodes)
-            mbs.SetObjectParameter(self.obj, "massMatrix", zero_sparse_matrix(n))
+            mbs.SetObjectParameter(self.obj, "massMatrix", mass)
             mbs.SetObjectParameter(self.obj, "forceVector", [0.0] * n)
         self._grow_states(len(lips))
         self._ready = False
@@ -621,13 +778,13 @@ class LipLoads:
         base = 3 * len(self._holders)
         self.lidx = (base + np.arange(len(lips) * n * 4, dtype=np.int64)).reshape(len(lips), n, 4)
         fp = np.array(l0.foundation_points, dtype=float)          # (ng, 4): element, xi, k, c
-        h = l0.section.length / len(l0.cables)
+        h = l0.section.length / l0.n_elements
         self.fnd_el, self.fnd_w = _point_weights([(int(e), xi) for e, xi in fp[:, :2]], h)
         self.fnd_k, self.fnd_c = fp[:, 2].copy(), fp[:, 3].copy()
         self.fnd_p = np.stack([np.asarray(lp.foundation_local, dtype=float) for lp in lips])   # (L, ng, 2)
         self.fnd_e = np.stack([np.asarray(lp.foundation_direction, dtype=float) for lp in lips])
         self.con_el, self.con_w = _point_weights(l0.contact_points, h)
-        self.smp_el, self.smp_w = _point_weights(_dense_points(len(l0.cables), h), h)
+        self.smp_el, self.smp_w = _point_weights(_dense_points(l0.n_elements, h), h)
         self.apl = np.stack([np.asarray(lp.axis_point_local, dtype=float) for lp in lips])
         self.aal = np.array([lp.axis_angle_local for lp in lips])
         self.side = np.array([float(lp.side) for lp in lips])
@@ -637,6 +794,9 @@ class LipLoads:
         self.law = np.array([k, d, mu, k, d, l0.contact_offset])
         self.cap_height = 0.5 * l0.section.thickness + l0.section.length
         self.h = h
+        self.cab_first = len(l0.cables)                # the elements Exudyn holds, from the root
+        self.ca, self.cb = _cable_points(h)
+        self.beam = np.array(l0.beam, dtype=float)
         self.F = np.zeros(base + self.idx.size)
         self._T = np.zeros((len(lips) * (4 * n + 3) ** 2, 3))
         self.readouts = np.zeros((len(lips), 7))
@@ -648,7 +808,8 @@ class LipLoads:
         """The loads object's generalized forces at the state ``q``, ``v`` and time ``t`` [s]."""
         lip_forces(q, v, float(t), self.idx, self.ref, self.bidx, self.bref, self.lidx, self.lbidx, self.fnd_el,
                    self.fnd_w, self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.con_el, self.con_w, self.pl, self.law,
-                   self.flags, self.slip, self.anchor, self.f_grav, self.f_press, self.F)
+                   self.flags, self.slip, self.anchor, self.f_grav, self.f_press, self.cab_first, self.ca, self.cb,
+                   self.beam, self.F)
         return self.F
 
     def apply(self, mbs, q, v, t) -> None:
@@ -671,7 +832,7 @@ class LipLoads:
         cnt = lip_jacobian(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), -float(f_ode2), -float(f_ode2_t),
                            self.idx, self.ref, self.bidx, self.bref, self.lidx, self.lbidx, self.fnd_el, self.fnd_w,
                            self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.con_el, self.con_w, self.pl, self.law,
-                           self.flags, self.slip, self._T)
+                           self.flags, self.slip, self.cab_first, self.ca, self.cb, self.beam, self._T)
         self._jac.SetWithSparseMatrixCSR(self.F.size, self.F.size, self._T[:cnt], useDenseMatrix=False)
         return self._jac
 
@@ -731,6 +892,59 @@ def _point_weights(points, h: float):
     return el, np.array([hermite_weights(float(xi), h) for _, xi in points]).reshape(-1, 4)
 
 
+def _shape_derivatives(x: float, h: float):
+    """``S'`` and ``S''`` (4 each) of the cubic Hermite element of length ``h`` at ``x`` [m]
+    (Exudyn's ``ComputeShapeFunctions_x``/``_xx``)."""
+    h2, h3 = h * h, h * h * h
+    sx = [-6.0 * x / h2 + 6.0 * x * x / h3, 1.0 - 4.0 * x / h + 3.0 * x * x / h2,
+          6.0 * x / h2 - 6.0 * x * x / h3, -2.0 * x / h + 3.0 * x * x / h2]
+    sxx = [12.0 * x / h3 - 6.0 / h2, 6.0 * x / h2 - 4.0 / h, 6.0 / h2 - 12.0 * x / h3, 6.0 * x / h2 - 2.0 / h]
+    return sx, sxx
+
+
+def _cable_points(h: float):
+    """Integration points of a cable element of length ``h`` [m]: axial rows ``(S'(4), factor)``
+    at the 5 Gauss points of the order-9 rule, bending rows ``(S'(4), S''(4), factor)`` at the 3
+    of the order-5 rule (as ObjectANCFCable2D)."""
+    rows = []
+    for n_pts, with_xx in ((5, False), (3, True)):
+        xg, wg = np.polynomial.legendre.leggauss(n_pts)
+        out = []
+        for xi, w in zip(xg, wg):
+            x = 0.5 * h * (xi + 1.0)
+            sx, sxx = _shape_derivatives(x, h)
+            out.append(sx + (sxx if with_xx else []) + [0.5 * h * w])
+        rows.append(np.array(out))
+    return rows[0], rows[1]
+
+
+def _mass_matrix(lips, lidx, n: int):
+    """The loads object's mass matrix (``n`` x ``n``, sparse): the consistent mass of the cable
+    elements it carries (all but each lip's Exudyn root elements), ``rho A int S_a S_b dx`` by
+    the 4-point Gauss rule (exact; as ObjectANCFCable2D)."""
+    from cupmech.model import _exu
+    from cupmech.model.lip import hermite_weights
+
+    trip = []
+    for l, lp in enumerate(lips):
+        h = lp.section.length / lp.n_elements
+        xg, wg = np.polynomial.legendre.leggauss(4)
+        m = np.zeros((4, 4))
+        for xi, w in zip(xg, wg):
+            sv = hermite_weights(0.5 * h * (xi + 1.0), h)
+            m += np.outer(sv, sv) * lp.section.rho_A * 0.5 * h * w
+        for e in range(len(lp.cables), lp.n_elements):
+            for a in range(4):
+                for b in range(4):
+                    for i in range(2):
+                        r = lidx[l, e + a // 2, 2 * (a % 2) + i]
+                        c = lidx[l, e + b // 2, 2 * (b % 2) + i]
+                        trip.append((r, c, m[a, b]))
+    mc = _exu.exudyn().MatrixContainer()
+    mc.SetWithSparseMatrixCSR(n, n, np.array(trip, dtype=float).reshape(-1, 3), useDenseMatrix=False)
+    return mc
+
+
 def _weight_loads(lp) -> np.ndarray:
     """Nodal generalized weight (n, 4) of a lip (``LoadMassProportional`` of its cables)."""
     n = len(lp.nodes)
@@ -738,9 +952,9 @@ def _weight_loads(lp) -> np.ndarray:
     if lp.gravity is None:
         return out
     g = np.asarray(lp.gravity, dtype=float)[:2]
-    h = lp.section.length / len(lp.cables)
+    h = lp.section.length / lp.n_elements
     w = lp.section.rho_A * element_weight_integrals(h)
-    for e in range(len(lp.cables)):
+    for e in range(lp.n_elements):
         out[e, 0:2] += w[0] * g
         out[e, 2:4] += w[1] * g
         out[e + 1, 0:2] += w[2] * g

@@ -316,6 +316,8 @@ class ModelSolver(_Section):
     reduced_newton: Literal["full", "modified"] = "full"
     #: relative residual reduction at which the reduced model's Newton iteration stops
     reduced_newton_tolerance: Q("1", gt=0, le=1e-3) = 1.0e-6
+    #: relative residual reduction at which the full model's (modified) Newton iteration stops
+    full_newton_tolerance: Q("1", gt=0, le=1e-2) = 1.0e-4
     #: the MD-Gripper's chute end stops in the reduced model: "exudyn" (the limit stops of
     #: Exudyn's CoordinateSpringDamperExt, implicit) or "explicit" (the same spring-damper law
     #: in the pre-step kernel, a plain spring-damper connector in Exudyn); geometry/model.toml

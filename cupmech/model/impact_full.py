@@ -9,8 +9,8 @@ Exudyn; the pneumatics are the components' :class:`cupmech.model.pneumatics.Pneu
 
 Numerics (what makes one impact take seconds instead of minutes)
     * Eigen's sparse LU (the dense solver spent 72 % of the time factorising);
-    * modified Newton with Jacobian reuse, tolerances 1e-4 relative (the metrics moved by
-      < 1e-4 against 1e-5) and 1e-7 N absolute, a fixed step ``model.solver.step_size``;
+    * modified Newton with Jacobian reuse, tolerances ``model.solver.full_newton_tolerance``
+      relative and 1e-7 N absolute, a fixed step ``model.solver.full_step_size``;
     * active-set lip contact with Coulomb stick/slip (:mod:`cupmech.model.lip`, post-Newton
       updates; Exudyn repeats a step while the contact set changes, stick/slip changes act
       from the next step, :attr:`FullImpactModel.friction_repeats`): with the switching penalty law
@@ -374,7 +374,7 @@ class FullImpactModel(ImpactModel):
 
         solver = self.s.model.solver
         ss = _exu.dynamic_settings(self.s.model, step_size=self.h, end_time=t1, sparse=True,
-                                   newton_relative_tolerance=1e-4)
+                                   newton_relative_tolerance=solver.full_newton_tolerance)
         ti = ss.timeIntegration
         ti.startTime = t0
         ti.numberOfSteps = max(1, int(round((t1 - t0) / self.h)))

@@ -267,6 +267,10 @@ class FullImpactModel(ImpactModel):
         self._built.append(j)
         self._lip_dp = np.concatenate([self._lip_dp, np.zeros(2)])
 
+    def _unbuilt(self) -> list:
+        """Cups whose lips are still rigid (not yet near the surface)."""
+        return [j for j, pair in enumerate(self.lips) if pair is None]
+
     def _lip_loads(self, mbs):
         """The :class:`~cupmech.model.lip_loads.LipLoads` of the built lips, indexed for the
         assembled system (``None`` before any lip is built)."""
@@ -308,14 +312,13 @@ class FullImpactModel(ImpactModel):
         self._t_last = t
         # cups coming near the surface: stop, build their lips, continue (see run())
         pending = []
-        for j, lp in enumerate(self.lips):
-            if lp is None:
-                cu = self.cups[j]
-                b = self.bodies[cu.body]
-                i = b.i0
-                if self._lowest_lip_point(b.rx + q[i], b.ry + q[i + 1], b.rth + q[i + 2],
-                                          self._mounts[j][1]) < self.lip_build_margin:
-                    pending.append(j)
+        for j in (self._unbuilt() if len(self._built) < len(self.lips) else ()):
+            cu = self.cups[j]
+            b = self.bodies[cu.body]
+            i = b.i0
+            if self._lowest_lip_point(b.rx + q[i], b.ry + q[i + 1], b.rth + q[i + 2],
+                                      self._mounts[j][1]) < self.lip_build_margin:
+                pending.append(j)
         if pending:
             self._pending = pending
             return False

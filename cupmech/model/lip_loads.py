@@ -257,36 +257,46 @@ def _cables(X, V, G, first, ca, cb, beam):
 
 
 @njit
-def _cable_jacobian(qe, ve, ca, cb, beam, fq, fv, J):
-    """``fq d(lhs)/dq + fv d(lhs)/dv`` of one cable element into ``J`` (8, 8)."""
-    EI, EA, Db, Da = beam[0], beam[1], beam[2], beam[3]
-    J[:] = 0.0
-    s = np.empty(4)
+def _cable_axial_jacobian(qe, ve, ca, beam, fq, fv, J):
+    """The axial terms' ``fq d(lhs)/dq + fv d(lhs)/dv`` of one cable element added to ``J``:
+    per point ``c S'_j S'_k A_im`` with the 2 x 2 ``A = n dN/dr' + N (I - n n')/|r'|`` (and
+    ``n Da n'`` for the rates), ``n = r'/|r'|``."""
+    EA, Da = beam[1], beam[3]
     for p in range(ca.shape[0]):
-        rx = np.zeros(2)
-        rt = np.zeros(2)
+        rx0 = rx1 = rt0 = rt1 = 0.0
         for j in range(4):
-            for i in range(2):
-                rx[i] += ca[p, j] * qe[2 * j + i]
-                rt[i] += ca[p, j] * ve[2 * j + i]
-        nrm = math.sqrt(rx[0] * rx[0] + rx[1] * rx[1])
-        n0, n1 = rx[0] / nrm, rx[1] / nrm
-        eps_t = n0 * rt[0] + n1 * rt[1]
+            rx0 += ca[p, j] * qe[2 * j]
+            rx1 += ca[p, j] * qe[2 * j + 1]
+            rt0 += ca[p, j] * ve[2 * j]
+            rt1 += ca[p, j] * ve[2 * j + 1]
+        nrm = math.sqrt(rx0 * rx0 + rx1 * rx1)
+        n0, n1 = rx0 / nrm, rx1 / nrm
+        eps_t = n0 * rt0 + n1 * rt1
         force = EA * (nrm - 1.0) + Da * eps_t
-        c = ca[p, 4]
-        s[:] = ca[p, :4]
+        # dN/dr'_m and the geometric term, combined with the factors
+        d0 = EA * n0 + Da * (rt0 - eps_t * n0) / nrm
+        d1 = EA * n1 + Da * (rt1 - eps_t * n1) / nrm
+        g = force / nrm
+        a00 = fq * (n0 * d0 + g * (1.0 - n0 * n0)) + fv * Da * n0 * n0
+        a01 = fq * (n0 * d1 - g * n0 * n1) + fv * Da * n0 * n1
+        a10 = fq * (n1 * d0 - g * n1 * n0) + fv * Da * n1 * n0
+        a11 = fq * (n1 * d1 + g * (1.0 - n1 * n1)) + fv * Da * n1 * n1
         for j in range(4):
-            for i in range(2):
-                ni = n0 if i == 0 else n1
-                for k in range(4):
-                    for m in range(2):
-                        nm = n0 if m == 0 else n1
-                        dN_q = s[k] * (EA * nm + Da * (rt[m] - eps_t * nm) / nrm)
-                        dN_v = s[k] * Da * nm
-                        geo = s[j] * s[k] * ((1.0 if i == m else 0.0) - ni * nm) / nrm
-                        J[2 * j + i, 2 * k + m] += c * (fq * (dN_q * s[j] * ni + force * geo) + fv * dN_v * s[j] * ni)
-    kp, b, hq = np.empty(8), np.empty(8), np.empty(8)
-    H = np.empty((8, 8))
+            for k in range(4):
+                w = ca[p, 4] * ca[p, j] * ca[p, k]
+                J[2 * j, 2 * k] += w * a00
+                J[2 * j, 2 * k + 1] += w * a01
+                J[2 * j + 1, 2 * k] += w * a10
+                J[2 * j + 1, 2 * k + 1] += w * a11
+
+
+@njit
+def _cable_bending_jacobian(qe, ve, cb, beam, fq, fv, J, kp, a, b, H):
+    """The bending terms' ``fq d(lhs)/dq + fv d(lhs)/dv`` of one cable element added to ``J``:
+    per point ``c (dM/dq kappa' + M H)`` (and ``c Db kappa' kappa'`` for the rates) with
+    ``kappa = f/g``, ``f = r' x r''``, ``g = |r'|^2``, its gradient ``kappa'`` and Hessian ``H``
+    (``kp``, ``a``, ``b``, ``H``: work arrays)."""
+    EI, Db = beam[0], beam[2]
     for p in range(cb.shape[0]):
         rx0 = rx1 = rxx0 = rxx1 = 0.0
         for j in range(4):
@@ -298,21 +308,26 @@ def _cable_jacobian(qe, ve, ca, cb, beam, fq, fv, J):
         fc = rx0 * rxx1 - rx1 * rxx0
         for j in range(4):
             sx, sxx = cb[p, j], cb[p, 4 + j]
-            a0, a1 = sx * rxx1 - sxx * rx1, -sx * rxx0 + sxx * rx0          # df/dq
-            b[2 * j], b[2 * j + 1] = 2.0 * rx0 * sx, 2.0 * rx1 * sx          # dg/dq
-            kp[2 * j], kp[2 * j + 1] = a0 / g - fc * b[2 * j] / (g * g), a1 / g - fc * b[2 * j + 1] / (g * g)
-            hq[2 * j], hq[2 * j + 1] = a0, a1
-        # Hessian of kappa = f/g: Hf/g - (a b' + b a')/g^2 - f Hg/g^2 + 2 f b b'/g^3
+            a[2 * j], a[2 * j + 1] = sx * rxx1 - sxx * rx1, -sx * rxx0 + sxx * rx0      # df/dq
+            b[2 * j], b[2 * j + 1] = 2.0 * rx0 * sx, 2.0 * rx1 * sx                      # dg/dq
+        for r in range(8):
+            kp[r] = a[r] / g - fc * b[r] / (g * g)
+        # H = Hf/g - (a b' + b a')/g^2 - f Hg/g^2 + 2 f b b'/g^3 (Hf, Hg constant per point)
         for j in range(4):
             for k in range(4):
-                hf = cb[p, j] * cb[p, 4 + k] - cb[p, 4 + j] * cb[p, k]
-                hg = 2.0 * cb[p, j] * cb[p, k]
+                hf = (cb[p, j] * cb[p, 4 + k] - cb[p, 4 + j] * cb[p, k]) / g
+                hg = 2.0 * cb[p, j] * cb[p, k] * fc / (g * g)
                 for i in range(2):
                     for m in range(2):
                         r, q = 2 * j + i, 2 * k + m
-                        e_im = 0.0 if i == m else (1.0 if i == 0 else -1.0)
-                        H[r, q] = (hf * e_im / g - (hq[r] * b[q] + b[r] * hq[q]) / (g * g)
-                                   - fc * (hg if i == m else 0.0) / (g * g) + 2.0 * fc * b[r] * b[q] / (g * g * g))
+                        x = -(a[r] * b[q] + b[r] * a[q]) / (g * g) + 2.0 * fc * b[r] * b[q] / (g * g * g)
+                        if i == m:
+                            x -= hg
+                        elif i == 0:
+                            x += hf
+                        else:
+                            x -= hf
+                        H[r, q] = x
         kappa_t = 0.0
         for r in range(8):
             kappa_t += kp[r] * ve[r]
@@ -322,23 +337,36 @@ def _cable_jacobian(qe, ve, ca, cb, beam, fq, fv, J):
             hqt = 0.0
             for r in range(8):
                 hqt += H[q, r] * ve[r]
-            dM_q = EI * kp[q] + Db * hqt
+            dm = c * fq * (EI * kp[q] + Db * hqt)
+            cv = c * fv * Db * kp[q]
             for r in range(8):
-                J[r, q] += c * (fq * (dM_q * kp[r] + moment * H[r, q]) + fv * Db * kp[r] * kp[q])
+                J[r, q] += dm * kp[r] + c * fq * moment * H[r, q] + cv * kp[r]
 
 
 @njit
-def _cables_jacobian(X, V, first, ca, cb, beam, fq, fv, Jl):
-    """Subtract a lip's elements' ``fq d(lhs)/dq + fv d(lhs)/dv`` from its block ``Jl``."""
-    qe, ve = np.empty(8), np.empty(8)
-    Je = np.empty((8, 8))
+def _cables_jacobian(X, V, first, ca, cb, beam, fq, fv, Jl, work):
+    """Subtract a lip's elements' ``fq d(lhs)/dq + fv d(lhs)/dv`` from its block ``Jl``
+    (``work``: (12, 8) scratch)."""
+    qe, ve = work[0], work[1]
+    Je = work[4:12]
     for e in range(first, X.shape[0] - 1):
         _element_coords(X, e, qe)
         _element_coords(V, e, ve)
-        _cable_jacobian(qe, ve, ca, cb, beam, fq, fv, Je)
+        Je[:] = 0.0
+        _cable_axial_jacobian(qe, ve, ca, beam, fq, fv, Je)
+        _cable_bending_jacobian(qe, ve, cb, beam, fq, fv, Je, work[2], work[3], work[12], work[13:21])
         for r in range(8):
             for q in range(8):
                 Jl[4 * e + r, 4 * e + q] -= Je[r, q]
+
+
+@njit
+def _cable_jacobian(qe, ve, ca, cb, beam, fq, fv, J):
+    """``fq d(lhs)/dq + fv d(lhs)/dv`` of one cable element into ``J`` (8, 8)."""
+    J[:] = 0.0
+    work = np.empty((11, 8))
+    _cable_axial_jacobian(qe, ve, ca, beam, fq, fv, J)
+    _cable_bending_jacobian(qe, ve, cb, beam, fq, fv, J, work[0], work[1], work[2], work[3:11])
 
 
 # ============================================================================= kernels: Jacobian
@@ -442,6 +470,7 @@ def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w,
     n_nodes = idx.shape[1]
     X, V = np.empty((n_nodes, 4)), np.empty((n_nodes, 4))
     J = np.empty((4 * n_nodes + 3, 4 * n_nodes + 3))
+    work = np.empty((21, 8))
     n = 0
     for l in range(idx.shape[0]):
         _gather(q, v, idx, ref, l, X, V)
@@ -449,7 +478,7 @@ def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w,
         J[:] = 0.0
         _foundation_jacobian(X, V, hb, fnd_el, fnd_w, fnd_k, fnd_c, fnd_p[l], fnd_e[l], fq, fv, J)
         _contact_jacobian(con_el, con_w, pl, law, flags[l], slip[l], fq, fv, J)
-        _cables_jacobian(X, V, cab_first, ca, cb, beam, fq, fv, J)
+        _cables_jacobian(X, V, cab_first, ca, cb, beam, fq, fv, J, work)
         n = _emit(J, lidx, lbidx, l, T, n)
     return n
 
@@ -801,15 +830,17 @@ class LipLoads:
         self._T = np.zeros((len(lips) * (4 * n + 3) ** 2, 3))
         self.readouts = np.zeros((len(lips), 7))
         self._jac = _exudyn().MatrixContainer()
+        # the kernel's arguments after (q, v, t); all arrays are updated in place from here on
+        self._force_args = (self.idx, self.ref, self.bidx, self.bref, self.lidx, self.lbidx, self.fnd_el, self.fnd_w,
+                            self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.con_el, self.con_w, self.pl, self.law,
+                            self.flags, self.slip, self.anchor, self.f_grav, self.f_press, self.cab_first, self.ca,
+                            self.cb, self.beam, self.F)
         self._ready = True
 
     # -- Exudyn user functions ---------------------------------------------------------------
     def forces(self, q, v, t) -> np.ndarray:
         """The loads object's generalized forces at the state ``q``, ``v`` and time ``t`` [s]."""
-        lip_forces(q, v, float(t), self.idx, self.ref, self.bidx, self.bref, self.lidx, self.lbidx, self.fnd_el,
-                   self.fnd_w, self.fnd_k, self.fnd_c, self.fnd_p, self.fnd_e, self.con_el, self.con_w, self.pl, self.law,
-                   self.flags, self.slip, self.anchor, self.f_grav, self.f_press, self.cab_first, self.ca, self.cb,
-                   self.beam, self.F)
+        lip_forces(q, v, float(t), *self._force_args)
         return self.F
 
     def apply(self, mbs, q, v, t) -> None:
@@ -821,7 +852,7 @@ class LipLoads:
     def pre_newton(self, mbs, t, newton_it, discontinuous_it) -> None:
         """Exudyn's pre-Newton-residual function: the loads of the Newton iterate."""
         sd = mbs.systemData
-        self.forces(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), t)
+        lip_forces(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), t, *self._force_args)
         mbs.SetObjectParameter(self.obj, "forceVector", self.F)
 
     def jacobian(self, mbs, t, item, q_local, v_local, f_ode2, f_ode2_t):

@@ -195,6 +195,17 @@ def lip_forces(q, v, t, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w, fnd_k,
 # rows: S'(4), S''(4) and the factor of a bending point; ``beam`` = (EI, EA, bending damping,
 # axial damping).
 @njit
+def _map(w, off, qe):
+    """``sum_j w[off + j] (qe[2 j], qe[2 j + 1])``: the slope (``off`` 0 of an ``S'`` row) or
+    curvature vector (``off`` 4, ``S''``) of an element, or its rate from the velocities."""
+    x = y = 0.0
+    for j in range(4):
+        x += w[off + j] * qe[2 * j]
+        y += w[off + j] * qe[2 * j + 1]
+    return x, y
+
+
+@njit
 def _element_coords(X, e, out):
     """The 8 element coordinates ``(r_0, r_0', r_1, r_1')`` of element ``e`` from ``X``."""
     for a in range(2):
@@ -208,12 +219,8 @@ def _cable_lhs(qe, ve, ca, cb, beam, f):
     EI, EA, Db, Da = beam[0], beam[1], beam[2], beam[3]
     f[:] = 0.0
     for p in range(ca.shape[0]):
-        rx0 = rx1 = rt0 = rt1 = 0.0
-        for j in range(4):
-            rx0 += ca[p, j] * qe[2 * j]
-            rx1 += ca[p, j] * qe[2 * j + 1]
-            rt0 += ca[p, j] * ve[2 * j]
-            rt1 += ca[p, j] * ve[2 * j + 1]
+        rx0, rx1 = _map(ca[p], 0, qe)
+        rt0, rt1 = _map(ca[p], 0, ve)
         nrm = math.sqrt(rx0 * rx0 + rx1 * rx1)
         force = EA * (nrm - 1.0) + Da * (rx0 * rt0 + rx1 * rt1) / nrm
         c = ca[p, 4] * force / nrm
@@ -221,16 +228,10 @@ def _cable_lhs(qe, ve, ca, cb, beam, f):
             f[2 * j] += c * ca[p, j] * rx0
             f[2 * j + 1] += c * ca[p, j] * rx1
     for p in range(cb.shape[0]):
-        rx0 = rx1 = rxx0 = rxx1 = rt0 = rt1 = rxt0 = rxt1 = 0.0
-        for j in range(4):
-            rx0 += cb[p, j] * qe[2 * j]
-            rx1 += cb[p, j] * qe[2 * j + 1]
-            rxx0 += cb[p, 4 + j] * qe[2 * j]
-            rxx1 += cb[p, 4 + j] * qe[2 * j + 1]
-            rt0 += cb[p, j] * ve[2 * j]
-            rt1 += cb[p, j] * ve[2 * j + 1]
-            rxt0 += cb[p, 4 + j] * ve[2 * j]
-            rxt1 += cb[p, 4 + j] * ve[2 * j + 1]
+        rx0, rx1 = _map(cb[p], 0, qe)
+        rxx0, rxx1 = _map(cb[p], 4, qe)
+        rt0, rt1 = _map(cb[p], 0, ve)
+        rxt0, rxt1 = _map(cb[p], 4, ve)
         g = rx0 * rx0 + rx1 * rx1
         fc = rx0 * rxx1 - rx1 * rxx0
         fc_t = (rt0 * rxx1 - rt1 * rxx0) + (rx0 * rxt1 - rx1 * rxt0)
@@ -263,12 +264,8 @@ def _cable_axial_jacobian(qe, ve, ca, beam, fq, fv, J):
     ``n Da n'`` for the rates), ``n = r'/|r'|``."""
     EA, Da = beam[1], beam[3]
     for p in range(ca.shape[0]):
-        rx0 = rx1 = rt0 = rt1 = 0.0
-        for j in range(4):
-            rx0 += ca[p, j] * qe[2 * j]
-            rx1 += ca[p, j] * qe[2 * j + 1]
-            rt0 += ca[p, j] * ve[2 * j]
-            rt1 += ca[p, j] * ve[2 * j + 1]
+        rx0, rx1 = _map(ca[p], 0, qe)
+        rt0, rt1 = _map(ca[p], 0, ve)
         nrm = math.sqrt(rx0 * rx0 + rx1 * rx1)
         n0, n1 = rx0 / nrm, rx1 / nrm
         eps_t = n0 * rt0 + n1 * rt1
@@ -298,12 +295,8 @@ def _cable_bending_jacobian(qe, ve, cb, beam, fq, fv, J, kp, a, b, H):
     (``kp``, ``a``, ``b``, ``H``: work arrays)."""
     EI, Db = beam[0], beam[2]
     for p in range(cb.shape[0]):
-        rx0 = rx1 = rxx0 = rxx1 = 0.0
-        for j in range(4):
-            rx0 += cb[p, j] * qe[2 * j]
-            rx1 += cb[p, j] * qe[2 * j + 1]
-            rxx0 += cb[p, 4 + j] * qe[2 * j]
-            rxx1 += cb[p, 4 + j] * qe[2 * j + 1]
+        rx0, rx1 = _map(cb[p], 0, qe)
+        rxx0, rxx1 = _map(cb[p], 4, qe)
         g = rx0 * rx0 + rx1 * rx1
         fc = rx0 * rxx1 - rx1 * rxx0
         for j in range(4):

@@ -41,6 +41,7 @@ CASES = [
     dict(phi_s=70, dv_ys=-0.5, dv_zs=-0.6, phi_e=15.0),
     dict(phi_s=70, dv_ys=0.3, dv_zs=-1.5, phi_e=0.0),
 ]
+GRIPPERS = ("md_gripper.toml", "conv_cups.toml")
 
 
 def _design_kwargs(gripper: str) -> dict:
@@ -77,7 +78,7 @@ def bench(fidelity: str, gripper: str, repeats: int) -> dict:
 
 
 def _reduced_pair(repeats: int) -> list:
-    return [bench("reduced", g, repeats) for g in ("md_gripper.toml", "conv_cups.toml")]
+    return [bench("reduced", g, repeats) for g in GRIPPERS]
 
 
 def _run_elsewhere(root: str, repeats: int) -> list:
@@ -95,7 +96,7 @@ def _serve(fidelity: str = "reduced") -> None:
     from cupmech.simulate import simulate_impact
 
     kws = {}
-    for g in ("md_gripper.toml", "conv_cups.toml"):
+    for g in GRIPPERS:
         kws[g] = _design_kwargs(g)
         simulate_impact(**kws[g], phi_s=1.2, dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, fidelity=fidelity)
     print("ready", flush=True)
@@ -108,13 +109,14 @@ def _serve(fidelity: str = "reduced") -> None:
         print(f"{1e3 * (time.perf_counter() - t0)!r} {r.outcome}", flush=True)
 
 
-def _paired(baseline: str, pairs: int, fidelity: str = "reduced") -> dict:
+def _paired(baseline: str, pairs: int, fidelity: str = "reduced", grippers=GRIPPERS, cases=None) -> dict:
     """Paired comparison with the checkout ``baseline``: two warm worker processes (this
     checkout's cupmech and the baseline's) run the same impact of ``fidelity`` one after the
     other, in ABBA order, ``pairs`` times per case and gripper; the ratio of each pair's wall
     times cancels the machine's slow drifts (shared machines change speed by 1.5x within
-    minutes)."""
+    minutes). ``grippers``, ``cases`` (indices into :data:`CASES`): a subset."""
     here = Path(__file__).resolve().parents[1]
+    cases = list(range(len(CASES))) if cases is None else list(cases)
     code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_impact as b; "
             f"b._serve({fidelity!r})")
     procs = {}
@@ -135,12 +137,12 @@ def _paired(baseline: str, pairs: int, fidelity: str = "reduced") -> dict:
 
     res = {"fidelity": fidelity}
     try:
-        for g in ("md_gripper.toml", "conv_cups.toml"):
+        for g in grippers:
             walls = {"this": [], "baseline": []}
             ratios, mismatches = [], 0
             for k in range(pairs):
                 order = ("this", "baseline") if k % 2 == 0 else ("baseline", "this")
-                for i in range(len(CASES)):
+                for i in cases:
                     got = {key: run(key, g, i) for key in order}
                     walls["this"].append(got["this"][0])
                     walls["baseline"].append(got["baseline"][0])
@@ -231,6 +233,9 @@ def main(argv=None) -> int:
                     help="with --baseline: N ABBA pairs per case in two warm workers instead of rounds")
     ap.add_argument("--fidelity", choices=("reduced", "full"), default="reduced",
                     help="with --paired: the model the workers compare (full: both grippers' full model)")
+    ap.add_argument("--grippers", nargs="+", default=list(GRIPPERS), help="with --paired: the grippers compared")
+    ap.add_argument("--cases", type=int, nargs="+", default=None, metavar="I",
+                    help="with --paired: the cases compared (indices into CASES; default all)")
     ap.add_argument("--profile", action="store_true",
                     help="split one full MD-Gripper impact into Exudyn and the Python user functions")
     ap.add_argument("--out", default=None, help="write the results (JSON) here")
@@ -251,7 +256,7 @@ def main(argv=None) -> int:
     comparison = None
     if args.baseline and args.paired:
         comparison = {"baseline": str(args.baseline), "baseline_commit": _git_head(args.baseline),
-                      "paired": _paired(args.baseline, args.paired, args.fidelity)}
+                      "paired": _paired(args.baseline, args.paired, args.fidelity, args.grippers, args.cases)}
         out.extend(_reduced_pair(args.repeats))
     elif args.baseline:
         rounds = {"this": [], "baseline": []}
@@ -260,7 +265,7 @@ def main(argv=None) -> int:
             rounds["this"].append(_reduced_pair(args.repeats))
         comparison = {"baseline": str(args.baseline), "baseline_commit": _git_head(args.baseline), "rounds": rounds,
                       "median_of_round_medians_ms": {}, "ratio_baseline_over_this": {}}
-        for i, g in enumerate(("md_gripper.toml", "conv_cups.toml")):
+        for i, g in enumerate(GRIPPERS):
             b = statistics.median(r[i]["median_wall_ms"] for r in rounds["baseline"])
             t = statistics.median(r[i]["median_wall_ms"] for r in rounds["this"])
             comparison["median_of_round_medians_ms"][g] = {"baseline": b, "this": t}

@@ -203,6 +203,33 @@ def test_closed_form_rerun_summary_estimates_from_the_finished_prefix_of_the_ran
         rerun_summary([src], done)
 
 
+def test_closed_form_full_rerun_comparison_counts_the_changed_full_rows(tmp_path):
+    """The re-run full model against the stored full rows, at the rows re-run: of the stored
+    full outcomes success, success, success, v_failure (rows 0-3), rows 0, 2 and 3 are re-run
+    as success, success (mode changed), success: 2 of 3 outcomes agree, 1 of 3 with the mode;
+    row 3 changed outcome, row 2 only its mode; the peak force moved by 1 % on the two agreeing
+    rows."""
+    from cupmech.validate.rerun import full_rerun_comparison
+
+    src = _stored_run(tmp_path, ["success", "success", "success", "v_failure"])
+    d = json.loads(src.read_text())
+    for r in d["rows"]:
+        r["full_peak_normal_force_N"] = 100.0
+    src.write_text(json.dumps(d))
+    done = {}
+    for i, mode in ((0, "m"), (2, "other"), (3, "held")):
+        pid = f"conv_cups/{i:03d}/full-seed3"
+        done[pid] = {"point_id": pid, "outcome": "success", "mode": mode, "wall_time_s": 1.0,
+                     "peak_normal_force_N": 101.0}
+    fc = full_rerun_comparison([src], done)
+    assert fc.n == 3 and (fc.agreement["outcome_agree"], fc.agreement["mode_agree"]) == (2, 1)
+    assert [r["index"] for r in fc.changed] == [3] and [r["index"] for r in fc.mode_changed] == [2]
+    assert fc.confusion["v_failure"]["success"] == 1 and fc.confusion["success"]["success"] == 2
+    m = fc.metrics["peak_normal_force_N"]
+    assert m["n"] == 2 and m["median_abs"] == pytest.approx(0.01)
+    assert len(fc.to_pandas()) == 3 and "re-run full model" in fc.text()
+
+
 def _count_runs(monkeypatch) -> list:
     """The point ids of every call of :func:`cupmech.validate.points.run_tasks` from now on, one list a call."""
     ran, run_tasks = [], points.run_tasks

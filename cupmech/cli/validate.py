@@ -248,7 +248,7 @@ def _run_rerun(a) -> int:
     import json
 
     from cupmech.validate.points import read_log, row_id
-    from cupmech.validate.rerun import rerun_full, rerun_summary, variant_against_rerun
+    from cupmech.validate.rerun import full_rerun_comparison, rerun_full, rerun_summary, variant_against_rerun
 
     pri = []
     for pf in a.prioritise:
@@ -256,9 +256,10 @@ def _run_rerun(a) -> int:
     done = (read_log(Path(a.log)) if a.summary_only
             else rerun_full(a.rerun_full, Path(a.log), a.workers, prioritise=pri, simulator=a.simulator))
     rs = rerun_summary(a.rerun_full, done, simulator=a.simulator)
+    fc = full_rerun_comparison(a.rerun_full, done, simulator=a.simulator)
     v = variant_against_rerun(a.rerun_full, done, a.model, a.workers, simulator=a.simulator) if a.model else None
-    text = rs.text() + ("\n" + v.text() + _write_if(a.out, v) if v else "")
-    emit({"rerun": rs.to_dict(), "variant": v.to_dict() if v else None}, a.json, text)
+    text = rs.text() + "\n" + fc.text() + ("\n" + v.text() + _write_if(a.out, v) if v else _write_if(a.out, fc))
+    emit({"rerun": rs.to_dict(), "full_rerun": fc.to_dict(), "variant": v.to_dict() if v else None}, a.json, text)
     return 0
 
 

@@ -8,7 +8,8 @@ disagreements run first, then the other rows in a fixed random order, so a parti
 estimates the agreement without bias (the flip rate of the re-run agreeing rows applied to all
 of them). :func:`variant_against_rerun` runs the reduced model with another model design file at
 every row and compares it and the default with the best full reference there is (the re-run full
-outcome where logged, else the stored one).
+outcome where logged, else the stored one). :func:`full_rerun_comparison` judges a change of the
+full model's numerics (same physics): the re-run full rows against the stored full rows.
 
 Run it from a separate work tree (``git worktree add``, ``PYTHONPATH`` pointing there) when the
 package will be edited meanwhile: the workers read the design files as they start.
@@ -24,9 +25,10 @@ from pathlib import Path
 from cupmech.errors import CupmechInputError
 from cupmech.validate._result import Result, table
 from cupmech.validate.points import SIMULATOR, read_log, row_task, run_logged, run_tasks, stored_sets
-from cupmech.validate.stats import wilson
+from cupmech.validate.stats import METRICS, agreement, confusion, metric_differences, quantile, wilson
 
-__all__ = ["RerunSummary", "VariantComparison", "rerun_full", "rerun_summary", "variant_against_rerun"]
+__all__ = ["RerunSummary", "VariantComparison", "FullRerunComparison", "rerun_full", "rerun_summary",
+           "variant_against_rerun", "full_rerun_comparison"]
 
 _COUNTS = ("n", "finished", "dis_n", "dis_done", "dis_now_agree", "agree_done", "agree_now_disagree")
 
@@ -310,3 +312,95 @@ def variant_against_rerun(srcs, done: dict, model, workers: int | None = None, p
                             "full": ref, "full_rerun": bool(rec), "default": dflt, "variant": var,
                             "variant_mode": res[t["point_id"]]["mode"]})
     return VariantComparison(model=str(model), sources=sources, changed=changed, **c)
+
+
+@dataclass(frozen=True)
+class FullRerunComparison(Result):
+    """The re-run full model against the stored full rows (:func:`full_rerun_comparison`).
+
+    Attributes
+    ----------
+    n : int
+        Rows whose full model is re-run (in the log).
+    agreement : dict
+        Outcome and outcome + mode agreement, stored against re-run, with Wilson intervals.
+    confusion : dict
+        ``{stored outcome: {re-run outcome: count}}``.
+    metrics : dict
+        Differences re-run minus stored of the metrics on the rows whose outcomes agree.
+    per_gripper : dict
+        The agreement, metric differences and median full-model wall times [s] per gripper.
+    changed, mode_changed : list of dict
+        Rows whose outcome changed, and rows whose outcome kept but mode changed.
+    rows : list of dict
+        Every compared row (stored and re-run outcome, mode, cup, wall and simulated time, metrics).
+    """
+
+    n: int
+    agreement: dict
+    confusion: dict
+    metrics: dict
+    per_gripper: dict
+    changed: list
+    mode_changed: list
+    rows: list
+
+    def to_pandas(self):
+        """One row per re-run stored row."""
+        return table(self.rows)
+
+    def text(self) -> str:
+        a = self.agreement
+        lo, hi = a["outcome_wilson95"]
+        lines = [f"re-run full model against the stored full rows: {a['outcome_agree']}/{a['n']} outcomes "
+                 f"({100 * a['outcome_fraction']:.1f} %, Wilson 95 % {100 * lo:.1f}-{100 * hi:.1f} %), "
+                 f"{a['mode_agree']}/{a['n']} outcome and mode"]
+        for g, pg in self.per_gripper.items():
+            w = {k: "-" if x is None else f"{x:.2f} s" for k, x in pg["median_wall_time_s"].items()}
+            lines.append(f"  {g}: {pg['agreement']['outcome_agree']}/{pg['agreement']['n']}; median full wall time "
+                         f"{w['stored']} stored, {w['rerun']} re-run")
+        for k, m in self.metrics.items():
+            if m["n"]:
+                lines.append(f"  {k} ({m['kind']}, {m['n']} rows): median |re-run - stored| {m['median_abs']:.3g}, "
+                             f"90 % {m['p90_abs']:.3g}")
+        for r in self.changed:
+            lines.append(f"  changed seed {r['seed']} {r['gripper']} #{r['index']} (dv_zs {r['dv_zs']:.2f}, dv_ys "
+                         f"{r['dv_ys']:.2f}, phi_e {r['phi_e_deg']:.0f}): {r['stored_outcome']}/{r['stored_mode']} -> "
+                         f"{r['rerun_outcome']}/{r['rerun_mode']}")
+        return "\n".join(lines)
+
+
+def _compared_row(src, sd, r: dict, rec: dict) -> dict:
+    """A stored row beside its re-run full record (:func:`full_rerun_comparison`)."""
+    row = {k: r[k] for k in ("gripper", "index", "dv_zs", "dv_ys", "phi_e_deg")} | {"source": str(src), "seed": sd}
+    row |= {"stored_outcome": r["full_outcome"], "stored_mode": r["full_mode"], "stored_cup": r.get("full_cup"),
+            "stored_wall_time_s": r.get("full_wall_time_s"), "stored_sim_time_s": r.get("full_sim_time_s")}
+    row |= {"rerun_outcome": rec["outcome"], "rerun_mode": rec["mode"], "rerun_cup": rec.get("cup"),
+            "rerun_wall_time_s": rec.get("wall_time_s"), "rerun_sim_time_s": rec.get("sim_time_s"),
+            "rerun_detail": rec.get("detail", "")}
+    for k in METRICS:
+        row[f"stored_{k}"], row[f"rerun_{k}"] = r.get(f"full_{k}"), rec.get(k)
+    return row
+
+
+def full_rerun_comparison(srcs, done: dict, simulator: str = SIMULATOR) -> FullRerunComparison:
+    """The re-run full model (the log ``done``) against the stored full rows of ``srcs``, at the
+    rows re-run so far: agreement, confusion, metric differences on the agreeing rows, median wall
+    times, and every row whose outcome (or only mode) changed. It judges a change of the full
+    model's numerics, whose agreement with its own references is limited by the model's
+    convergence noise only."""
+    rows = [_compared_row(src, sd, r, done[full["point_id"]])
+            for src, sd, r, _, full in _rerun_rows(srcs, simulator) if full["point_id"] in done]
+    per_gripper = {}
+    for g in sorted({r["gripper"] for r in rows}):
+        sub = [r for r in rows if r["gripper"] == g]
+        walls = {f: quantile([r[f"{f}_wall_time_s"] for r in sub if r.get(f"{f}_wall_time_s") is not None], 0.5)
+                 for f in ("stored", "rerun")}
+        per_gripper[g] = {"agreement": agreement(sub, "stored", "rerun"),
+                          "metrics": metric_differences(sub, "rerun", "stored"), "median_wall_time_s": walls}
+    return FullRerunComparison(
+        n=len(rows), agreement=agreement(rows, "stored", "rerun"), confusion=confusion(rows, "stored", "rerun"),
+        metrics=metric_differences(rows, "rerun", "stored"), per_gripper=per_gripper,
+        changed=[r for r in rows if r["stored_outcome"] != r["rerun_outcome"]],
+        mode_changed=[r for r in rows if r["stored_outcome"] == r["rerun_outcome"] and r["stored_mode"] != r["rerun_mode"]],
+        rows=rows)

@@ -104,23 +104,24 @@ def test_full_conv_nominal_impact_no_step_reduction():
 
 
 def test_full_metrics_converge_in_the_newton_tolerance():
-    """The full model's Newton tolerance (``model.solver.full_newton_tolerance``, 1e-3) is not
+    """The full model's Newton tolerance (``model.solver.full_newton_tolerance``, 1e-4) is not
     what limits its accuracy: Conv-Cups at the nominal condition gives the same outcome, run
     length and seal with a hundredfold tighter tolerance, and its peak force and minimum
-    pressure move by < 1e-3 relative (measured 1.1e-4 and 7e-5; the step-size error of the
-    full model is ~0.5 % on the peak force, geometry/model.toml)."""
+    pressure move by < 1e-4 relative (measured 1.3e-5 and 1.2e-5; the step-size error of the
+    full model is ~0.5 % on the peak force). A tenfold looser tolerance is not enough for every
+    outcome (geometry/model.toml)."""
     from cupmech.design import load_model_params
     from cupmech.simulate import simulate_impact
 
     model = load_model_params()
-    assert model.solver.full_newton_tolerance == 1e-3
-    tight = model.model_copy(update={"solver": model.solver.model_copy(update={"full_newton_tolerance": 1e-5})})
+    assert model.solver.full_newton_tolerance == 1e-4
+    tight = model.model_copy(update={"solver": model.solver.model_copy(update={"full_newton_tolerance": 1e-6})})
     kw = dict(phi_s=math.radians(70.0), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, fidelity="full")
     a = simulate_impact("conv_cups.toml", **kw)
     b = simulate_impact("conv_cups.toml", **kw, model=tight)
     assert (a.outcome, a.mode, a.cup, a.steps) == (b.outcome, b.mode, b.cup, b.steps)
-    assert a.peak_normal_force_N == pytest.approx(b.peak_normal_force_N, rel=1e-3)
-    assert a.min_pressure_Pa == pytest.approx(b.min_pressure_Pa, rel=1e-3)
+    assert a.peak_normal_force_N == pytest.approx(b.peak_normal_force_N, rel=1e-4)
+    assert a.min_pressure_Pa == pytest.approx(b.min_pressure_Pa, rel=1e-4)
 
 
 def test_full_chamber_is_based_on_its_new_lips_and_sealed_at_their_volume():

@@ -1,11 +1,11 @@
 """Full-fidelity perch-impact model: ANCF lips on every cup (issue 3, fidelity ``full``).
 
 The reference against which the ``reduced`` model of :mod:`cupmech.model.impact` is validated
-(``benchmarks/fidelity_agreement.py``, ``tests/test_fidelity.py``). It reuses the reduced
+(``cupmech validate agreement``, ``tests/test_fidelity.py``). It reuses the reduced
 model's assembly (airframe, grippers, trigger lever of Eq. 1, holder rim, outline, suction) and
 replaces the pseudo-rigid lips by two ANCF cables per cup (:func:`cupmech.model.lip
-.add_ancf_lip`: hoop foundation, symbolic penalty/friction contact), integrated implicitly by
-Exudyn; the pneumatics are the components' :class:`cupmech.model.pneumatics.PneumaticNetwork`.
+.add_ancf_lip`: hoop foundation, active-set penalty/friction contact; with compiled loads,
+:mod:`cupmech.model.lip_loads`), integrated implicitly by Exudyn; the pneumatics are the components' :class:`cupmech.model.pneumatics.PneumaticNetwork`.
 
 Numerics (what makes one impact take seconds instead of minutes)
     * Eigen's sparse LU (the dense solver spent 72 % of the time factorising);

@@ -65,7 +65,8 @@ def test_full_timed_network_integrates_elapsed_time_once():
 def test_full_builds_lips_only_near_the_surface_and_keeps_the_mass():
     """MD-Gripper at phi_e = 0: only the middle cups start within the build margin (the side
     cups' lowest lip points are 2.29 mm up); the holders give their lips' mass to the ANCF
-    cables, so the Exudyn mass of the system is the design's."""
+    cables (the root elements in Exudyn, the others in the lips' loads object), so the Exudyn
+    mass of the system is the design's."""
     from exudyn.itemInterface import ObjectANCFCable2D  # noqa: F401  (Exudyn present)
 
     m, d = _full_model("md_gripper.toml")
@@ -79,6 +80,10 @@ def test_full_builds_lips_only_near_the_surface_and_keeps_the_mass():
             total += o["mass"]
         elif o["objectType"] == "ANCFCable2D":
             total += o["massPerLength"] * o["length"]
+    loads = m._lip_loads(mbs)
+    M = np.asarray(mbs.GetObject(loads.obj)["massMatrix"].Convert2DenseMatrix())
+    x_dofs = loads.lidx[:, :, 0].ravel()                 # a unit x-translation of every lip node
+    total += float(M[np.ix_(x_dofs, x_dofs)].sum())
     assert total == pytest.approx(d["quad"].mass.system, rel=1e-12)
 
 
@@ -96,6 +101,27 @@ def test_full_conv_nominal_impact_no_step_reduction():
     assert sorted(rec.sealed_cups_end) == ["front/fixed", "rear/fixed"]
     assert rec.min_pressure < -0.5 * d["pneumatics"].pump.max_vacuum
     assert all(math.isfinite(x) for x in m.mbs.systemData.GetODE2Coordinates())
+
+
+def test_full_metrics_converge_in_the_newton_tolerance():
+    """The full model's Newton tolerance (``model.solver.full_newton_tolerance``, 1e-4) is not
+    what limits its accuracy: Conv-Cups at the nominal condition gives the same outcome, run
+    length and seal with a hundredfold tighter tolerance, and its peak force and minimum
+    pressure move by < 1e-4 relative (measured 1.3e-5 and 1.2e-5; the step-size error of the
+    full model is ~0.5 % on the peak force). A tenfold looser tolerance is not enough for every
+    outcome (geometry/model.toml)."""
+    from cupmech.design import load_model_params
+    from cupmech.simulate import simulate_impact
+
+    model = load_model_params()
+    assert model.solver.full_newton_tolerance == 1e-4
+    tight = model.model_copy(update={"solver": model.solver.model_copy(update={"full_newton_tolerance": 1e-6})})
+    kw = dict(phi_s=math.radians(70.0), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, fidelity="full")
+    a = simulate_impact("conv_cups.toml", **kw)
+    b = simulate_impact("conv_cups.toml", **kw, model=tight)
+    assert (a.outcome, a.mode, a.cup, a.steps) == (b.outcome, b.mode, b.cup, b.steps)
+    assert a.peak_normal_force_N == pytest.approx(b.peak_normal_force_N, rel=1e-4)
+    assert a.min_pressure_Pa == pytest.approx(b.min_pressure_Pa, rel=1e-4)
 
 
 def test_full_chamber_is_based_on_its_new_lips_and_sealed_at_their_volume():

@@ -1,24 +1,27 @@
 """Full-fidelity perch-impact model: ANCF lips on every cup (issue 3, fidelity ``full``).
 
 The reference against which the ``reduced`` model of :mod:`cupmech.model.impact` is validated
-(``benchmarks/fidelity_agreement.py``, ``tests/test_fidelity.py``). It reuses the reduced
+(``cupmech validate agreement``, ``tests/test_fidelity.py``). It reuses the reduced
 model's assembly (airframe, grippers, trigger lever of Eq. 1, holder rim, outline, suction) and
 replaces the pseudo-rigid lips by two ANCF cables per cup (:func:`cupmech.model.lip
-.add_ancf_lip`: hoop foundation, symbolic penalty/friction contact), integrated implicitly by
-Exudyn; the pneumatics are the components' :class:`cupmech.model.pneumatics.PneumaticNetwork`.
+.add_ancf_lip`: hoop foundation, active-set penalty/friction contact; with compiled loads,
+:mod:`cupmech.model.lip_loads`), integrated implicitly by Exudyn; the pneumatics are the components' :class:`cupmech.model.pneumatics.PneumaticNetwork`.
 
 Numerics (what makes one impact take seconds instead of minutes)
     * Eigen's sparse LU (the dense solver spent 72 % of the time factorising);
-    * modified Newton with Jacobian reuse, tolerances 1e-4 relative (the metrics moved by
-      < 1e-4 against 1e-5) and 1e-7 N absolute, a fixed step ``model.solver.step_size``;
+    * modified Newton with Jacobian reuse, tolerances ``model.solver.full_newton_tolerance``
+      relative and 1e-7 N absolute, a fixed step ``model.solver.full_step_size``;
     * active-set lip contact with Coulomb stick/slip (:mod:`cupmech.model.lip`, post-Newton
       updates; Exudyn repeats a step while the contact set changes, stick/slip changes act
       from the next step, :attr:`FullImpactModel.friction_repeats`): with the switching penalty law
       full Newton cycled between two iterates and Exudyn halved the step ~200 times per
       impact, now it does not (``step_reductions`` counts any halving that still happens; it
       is only a fallback on a real Newton failure);
-    * read-outs, contact-set updates and lip suction of all lips in one vectorised pass per
-      step (:class:`cupmech.model.lip.LipBatch`);
+    * the lips' foundation springs, contact, suction and weight are not Exudyn items but one
+      ``ObjectGenericODE2`` whose forces and analytic Jacobian are compiled kernels, set before
+      each Newton residual (:class:`cupmech.model.lip_loads.LipLoads`; the same residual as the
+      items, whose finite-difference Jacobians and per-item overhead took ~85 % of the solve);
+      read-outs, contact-set updates and suction of all lips are compiled passes too;
     * lips are built only for cups near the surface. A lip is a cantilever clamped to its
       holder that, out of contact, carries only its own inertia (0.37 g per side). A cup whose
       lowest lip point is more than :attr:`FullImpactModel.lip_build_margin` above the surface
@@ -53,9 +56,59 @@ import math
 import numpy as np
 
 from cupmech.model import cup as _cup
+from cupmech.model._jit import njit
 from cupmech.model.impact import ImpactModel
+from cupmech.model.lip_loads import pressure_loads
 
 __all__ = ["FullImpactModel"]
+
+
+@njit
+def cup_lip_readouts(out, rows, v_dead, S):
+    """The built cups' lip read-outs into their state rows ``S[rows]`` (as
+    :meth:`cupmech.model.cup.CupState.set_lip_readout`; the other cups have none): edge gaps,
+    chamber volume (both sides and the dead volume ``v_dead`` [m^3]), normal force, and per side
+    the normal force, the contact resultant's x-force and moment (``out``: rows 2k, 2k + 1 are
+    the sides of cup ``rows[k]``, :meth:`cupmech.model.lip_loads.LipLoads.readout`)."""
+    S[:, _cup.S_EXT] = 0.0
+    for k in range(rows.shape[0]):
+        s = S[rows[k]]
+        a, b = out[2 * k], out[2 * k + 1]
+        s[_cup.S_EXT] = 1.0
+        s[_cup.S_EXT_GAP0], s[_cup.S_EXT_GAP1] = a[1], b[1]
+        s[_cup.S_EXT_VOLUME] = a[0] + b[0] + v_dead
+        s[_cup.S_EXT_FN] = a[2] + b[2]
+        s[_cup.S_EXT_FN0], s[_cup.S_EXT_FX0], s[_cup.S_EXT_M0] = a[2], a[4], a[6]
+        s[_cup.S_EXT_FN1], s[_cup.S_EXT_FX1], s[_cup.S_EXT_M1] = b[2], b[4], b[6]
+
+
+@njit
+def lip_suction(q, idx, ref, side, width, h, gauge, rate, ahead, rows, bodies, last_dp, f_press, res, B):
+    """The chamber vacuum on the built cups' lips (see :meth:`FullImpactModel._lip_suction`):
+    per lip ``dp = max(-p_gauge, 0)`` with the gauges extrapolated ``ahead`` [s] (``gauge``,
+    ``rate`` per cup), nodal loads into ``f_press``; each cup's holder row of ``B`` gives up the
+    lips' resultant force and moment. Returns False (nothing done) while no lip has or had a
+    vacuum."""
+    dp = np.empty(idx.shape[0])
+    anything = False
+    for k in range(rows.shape[0]):
+        g = gauge[rows[k]] + rate[rows[k]] * ahead
+        d = -g if g < 0.0 else 0.0
+        dp[2 * k] = dp[2 * k + 1] = d
+        if d != 0.0 or last_dp[2 * k] != 0.0:
+            anything = True
+    if not anything:
+        return False
+    last_dp[:] = dp
+    pressure_loads(q, idx, ref, side, dp, width, h, f_press, res)
+    for k in range(rows.shape[0]):
+        b = B[bodies[k]]
+        fx, fy = res[2 * k, 0] + res[2 * k + 1, 0], res[2 * k, 1] + res[2 * k + 1, 1]
+        mz = res[2 * k, 2] + res[2 * k + 1, 2]
+        b[_cup.B_FX] -= fx
+        b[_cup.B_FY] -= fy
+        b[_cup.B_M] -= mz - (b[_cup.B_X] * fy - b[_cup.B_Y] * fx)
+    return True
 
 
 class _TimedNetwork:
@@ -74,8 +127,8 @@ class _TimedNetwork:
         self.n = net.n
         self.t_now = 0.0
         self.t_done = 0.0
-        self._g = [0.0] * net.n
-        self._rate = [0.0] * net.n
+        self._g = np.zeros(net.n)            # chamber gauges [Pa] of the last advance
+        self._rate = np.zeros(net.n)         # and their rate over it [Pa/s]
 
     def elapsed(self, t: float) -> float:
         """Time [s] from the last advance to ``t`` (set as ``t_now``); 0 when it is not
@@ -88,17 +141,17 @@ class _TimedNetwork:
         """The network was advanced by ``dt`` [s] to ``t_now`` (by the impact pre-step's kernel,
         on the network's own arrays): take its gauges."""
         if dt > 0.0:
-            g = self.net._gauge.tolist()
-            self._rate = [(a - b) / dt for a, b in zip(g, self._g)]
+            g = self.net._gauge.copy()
+            self._rate = (g - self._g) / dt
             self._g = g
             self.t_done = self.t_now
 
     def chamber_gauges(self):
-        return self._g
+        return self._g.tolist()
 
     def predicted_gauges(self, ahead: float):
         """Chamber gauges [Pa] extrapolated ``ahead`` [s] with the rate of the last advance."""
-        return [g + r * ahead for g, r in zip(self._g, self._rate)]
+        return (self._g + self._rate * ahead).tolist()
 
     chamber_gauge = chamber_gauges
 
@@ -151,9 +204,12 @@ class FullImpactModel(ImpactModel):
         self.lip_builds = []          # (time [s], cup index) of every lip build
         self.step_reductions = 0
         self._pending = []
-        self._batch = None
-        self._batch_cups = []
-        self._lip_dp = [0.0] * len(self._mounts)
+        from cupmech.model.lip_loads import LipLoads
+
+        self._loads = LipLoads()                 # all built lips' loads, one compiled pass
+        self._loads.count_friction = self.friction_repeats
+        self._built = []                       # cups with lips, in the order of self._loads.lips
+        self._lip_dp = np.zeros(0)             # the lips' last pressure difference [Pa]
         self._t_last = -1.0
         self._h_nominal = None
         from cupmech.model.lip import _body_initial_state
@@ -192,7 +248,7 @@ class FullImpactModel(ImpactModel):
                                 root_axial=-self.cc.h_l)
             pair.append(add_ancf_lip(mbs, body=body, root_local=root, angle_local=a, cup=s.gripper.cup,
                                      model=s.model, surface=s.surface, plane=self._plane, side=side,
-                                     active_set=True, gravity=self.gvec))
+                                     active_set=True, gravity=self.gvec, compiled_loads=True))
             # inertia of the straight lip about the body's centre of mass (its node)
             r0 = np.asarray(root, dtype=float)
             dvec = np.array([math.cos(a), math.sin(a)])
@@ -207,19 +263,25 @@ class FullImpactModel(ImpactModel):
         mbs.SetObjectParameter(body, "mass", max(m_b - dm, 0.5 * m_b))
         mbs.SetObjectParameter(body, "inertia", max(j_b - dj, 0.1 * j_b))
         self.lips[j] = tuple(pair)
+        self._loads.add(mbs, pair)
+        self._built.append(j)
+        self._lip_dp = np.concatenate([self._lip_dp, np.zeros(2)])
 
-    def _lip_batch(self, mbs):
-        """The :class:`~cupmech.model.lip.LipBatch` of all built lips (rebuilt after a lip build)."""
-        if self._batch is None:
-            cups = [j for j, pair in enumerate(self.lips) if pair is not None]
-            if not cups:
-                return None
-            from cupmech.model.lip import LipBatch
+    def _unbuilt(self) -> list:
+        """Cups whose lips are still rigid (not yet near the surface)."""
+        return [j for j, pair in enumerate(self.lips) if pair is None]
 
-            self._batch = LipBatch(mbs, [lp for j in cups for lp in self.lips[j]])
-            self._batch.repeat_on_friction = self.friction_repeats
-            self._batch_cups = cups
-        return self._batch
+    def _lip_loads(self, mbs):
+        """The :class:`~cupmech.model.lip_loads.LipLoads` of the built lips, indexed for the
+        assembled system (``None`` before any lip is built)."""
+        if not self._built:
+            return None
+        if not self._loads._ready:
+            self._loads.finish(mbs)
+            self._cup_rows = np.array(self._built, dtype=np.int64)
+            self._cup_bodies = np.array([self.cups[j].body for j in self._built], dtype=np.int64)
+            self._res = np.zeros((len(self._loads.lips), 3))
+        return self._loads
 
     def _make_pneumatics(self, v0):
         # the same shared vacuum line as the reduced model, stepped by the elapsed time
@@ -230,12 +292,11 @@ class FullImpactModel(ImpactModel):
         """After each Newton solve: update the lips' contact sets; a change makes Exudyn
         repeat the step with the new set (discontinuous iteration)."""
         try:
-            batch = self._lip_batch(mbs)
-            if batch is None:
+            loads = self._lip_loads(mbs)
+            if loads is None:
                 return [0.0, -1.0]
             sd = mbs.systemData
-            changes = batch.update_contact_sets(mbs, np.asarray(sd.GetODE2Coordinates()),
-                                                np.asarray(sd.GetODE2Coordinates_t()), t)
+            changes = loads.update_contact_sets(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), t)
             self.contact_set_changes += changes
             return [float(changes), -1.0]
         except Exception as exc:  # never let an exception escape into the C++ solver
@@ -251,76 +312,56 @@ class FullImpactModel(ImpactModel):
         self._t_last = t
         # cups coming near the surface: stop, build their lips, continue (see run())
         pending = []
-        for j, lp in enumerate(self.lips):
-            if lp is None:
-                cu = self.cups[j]
-                b = self.bodies[cu.body]
-                i = b.i0
-                if self._lowest_lip_point(b.rx + q[i], b.ry + q[i + 1], b.rth + q[i + 2],
-                                          self._mounts[j][1]) < self.lip_build_margin:
-                    pending.append(j)
+        for j in (self._unbuilt() if len(self._built) < len(self.lips) else ()):
+            cu = self.cups[j]
+            b = self.bodies[cu.body]
+            i = b.i0
+            if self._lowest_lip_point(b.rx + q[i], b.ry + q[i + 1], b.rth + q[i + 2],
+                                      self._mounts[j][1]) < self.lip_build_margin:
+                pending.append(j)
         if pending:
             self._pending = pending
             return False
-        for cu in self.cups:
-            cu.state.set_lip_readout(None, None, None, None)
-        batch = self._lip_batch(mbs)
-        if batch is not None:
-            vol, gap, fn, _ = batch.readout(mbs, q, np.asarray(sd.GetODE2Coordinates_t()))
-            vol, gap, fn = vol.tolist(), gap.tolist(), fn.tolist()
-            v_dead = self.cc.v_dead
-            based = self._vol_based
-            for k, j in enumerate(self._batch_cups):
-                # sides +1 / -1 of cup j are entries 2k, 2k+1
-                v = vol[2 * k] + vol[2 * k + 1] + v_dead
-                if j not in based:
+        loads = self._lip_loads(mbs)
+        if loads is not None:
+            self._set_lip_readouts(mbs, loads.readout(q, sd.GetODE2Coordinates_t(), t))
+        ok = super()._step(mbs, t)
+        if loads is not None:
+            self._lip_suction(mbs, loads, q)
+        return ok
+
+    def _set_lip_readouts(self, mbs, out):
+        """The built cups' lip read-outs into their states (:func:`cup_lip_readouts`)."""
+        if len(self._vol_based) < len(self._built):
+            vol = out[0::2, 0] + out[1::2, 0] + self.cc.v_dead
+            for k, j in enumerate(self._built):
+                if j not in self._vol_based:
                     # first read-out of freshly built lips, 1.5 mm from the surface and open to
                     # the atmosphere: the chamber is re-based to ambient pressure at the lips'
                     # own volume (which holds the air column down to the surface, up to 4 cm^3
                     # for a tilted cup). Before impact-0.5.1 the volume entered relative to this
                     # read-out, shifted to the reduced cone's rest volume: sealed chambers then
                     # ran at a third of their volume, and their pressure swung with the lips.
-                    self.pneu.net.reset_chamber(j, v)
-                    based.add(j)
-                res = batch.last_resultants
-                self.cups[j].state.set_lip_readout(gap[2 * k], gap[2 * k + 1], v, fn[2 * k] + fn[2 * k + 1],
-                                                   [(fn[i], res[i, 0], res[i, 2]) for i in (2 * k, 2 * k + 1)])
-        ok = super()._step(mbs, t)
-        if batch is not None:
-            self._lip_suction(mbs, q)
-        return ok
+                    self.pneu.net.reset_chamber(j, float(vol[k]))
+                    self._vol_based.add(j)
+        cup_lip_readouts(out, self._cup_rows, self.cc.v_dead, self._S)
 
-    def _lip_suction(self, mbs, q):
+    def _lip_suction(self, mbs, loads, q):
         """Suction on the lips: the chamber's vacuum ``dp = p_a - p_c`` presses each lip's outer
-        face toward the chamber (follower pressure, :meth:`LipHandle.set_pressure_difference`),
-        which keeps a sealed lip on the surface while the holder moves. The load is constant over
-        the step, so it is evaluated ``model.solver.full_pressure_lead`` steps ahead (0.5: the
-        middle of the step) with the chamber pressure's rate over the last step
+        face toward the chamber (follower pressure, :meth:`LipLoads.set_pressure`), which keeps a
+        sealed lip on the surface while the holder moves. The load is constant over the step, so
+        it is evaluated ``model.solver.full_pressure_lead`` steps ahead (0.5: the middle of the
+        step) with the chamber pressure's rate over the last step
         (:meth:`_TimedNetwork.predicted_gauges`): applied from the start-of-step pressure, it lags
-        the shut chamber's gas spring and feeds the lip's ringing (geometry/model.toml). The reduced model's
-        suction ``dp pi R_tip^2`` on the holder (applied by the base pre-step) keeps its total:
-        the lips' resultant force and moment are taken off the holder."""
-        gauge = self.pneu.predicted_gauges(self.s.model.solver.full_pressure_lead * self.h)
-        sel, dps, cups = [], [], []
-        for k, j in enumerate(self._batch_cups):
-            dp = -gauge[j] if gauge[j] < 0.0 else 0.0
-            if dp == 0.0 and self._lip_dp[j] == 0.0:
-                continue
-            self._lip_dp[j] = dp
-            sel += [2 * k, 2 * k + 1]
-            dps += [dp, dp]
-            cups.append(j)
-        if not cups:
-            return
-        res = self._batch.set_pressure_differences(mbs, q, dps, sel)
-        B = self._B
-        for k, j in enumerate(cups):
-            fx, fy, mz = (res[2 * k] + res[2 * k + 1]).tolist()
-            b = B[self.cups[j].body]
-            b[_cup.B_FX] -= fx
-            b[_cup.B_FY] -= fy
-            b[_cup.B_M] -= mz - (b[_cup.B_X] * fy - b[_cup.B_Y] * fx)
-        self._apply_loads(mbs)
+        the shut chamber's gas spring and feeds the lip's ringing (geometry/model.toml). The
+        reduced model's suction ``dp pi R_tip^2`` on the holder (applied by the base pre-step)
+        keeps its total: the lips' resultant force and moment are taken off the holder
+        (:func:`lip_suction`)."""
+        pn = self.pneu
+        if lip_suction(q, loads.idx, loads.ref, loads.side, loads.lips[0].section.width, loads.h, pn._g, pn._rate,
+                       self.s.model.solver.full_pressure_lead * self.h, self._cup_rows, self._cup_bodies, self._lip_dp,
+                       loads.f_press, self._res, self._B):
+            self._apply_loads(mbs)
 
     def _pneumatic_dt(self, t: float) -> float:
         # the time that really elapsed since the last advance (0 for a step Exudyn retries)
@@ -336,7 +377,7 @@ class FullImpactModel(ImpactModel):
 
         solver = self.s.model.solver
         ss = _exu.dynamic_settings(self.s.model, step_size=self.h, end_time=t1, sparse=True,
-                                   newton_relative_tolerance=1e-4)
+                                   newton_relative_tolerance=solver.full_newton_tolerance)
         ti = ss.timeIntegration
         ti.startTime = t0
         ti.numberOfSteps = max(1, int(round((t1 - t0) / self.h)))
@@ -364,6 +405,12 @@ class FullImpactModel(ImpactModel):
         tw = _time.perf_counter()
         while True:
             self._pending = []
+            loads = self._lip_loads(mbs)
+            if loads is not None:             # Exudyn's initial accelerations take the lips' loads
+                ini = _exu.exudyn().ConfigurationType.Initial
+                sd = mbs.systemData
+                loads.apply(mbs, sd.GetODE2Coordinates(configuration=ini),
+                            sd.GetODE2Coordinates_t(configuration=ini), t0)
             try:
                 mbs.SolveDynamic(self._settings(t0, t_end), storeSolver=self._store_solver)
             except Exception as exc:  # Exudyn raises on Newton failure at the minimum step
@@ -383,11 +430,6 @@ class FullImpactModel(ImpactModel):
             _exu.restore_state(mbs, snap)
             for b in self.bodies:
                 b.i0 = int(mbs.GetNodeODE2Index(b.node))
-            for pair in self.lips:
-                if pair is not None:
-                    for lp in pair:
-                        lp._finish(mbs)
-            self._batch = None
             if t_end - t0 < 0.5 * self.h:
                 break
         self.record.solve_time = _time.perf_counter() - tw

@@ -264,3 +264,4 @@ def add_generalized_forces(mbs, nodes) -> int:
     zero = exu.MatrixContainer(np.zeros((n, n)))
     return int(mbs.AddObject(ObjectGenericODE2(nodeNumbers=[int(k) for k in nodes], massMatrix=zero,
                                                 stiffnessMatrix=zero, forceVector=[0.0] * n)))
+

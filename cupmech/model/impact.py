@@ -45,10 +45,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from cupmech.model.airframe import add_airframe, gravity_in_surface_frame, outline_points
+from cupmech.model.airframe import AttitudeHold, add_airframe, gravity_in_surface_frame, outline_points
 from cupmech.model import cup as _cup
 from cupmech.model.cup import CupState, cup_constants
-from cupmech.model.gripper import add_gripper, gripper_sides, slider_com_geometry
+from cupmech.model.gripper import add_gripper, gripper_sides
 from cupmech.model._jit import njit
 from cupmech.model import pneumatics as _pn
 
@@ -134,6 +134,7 @@ class ImpactRecord:
     t_perch: float | None = None
     t_collision: float | None = None
     t_lean: float | None = None
+    t_stall: float | None = None
     separated: bool = False
     never_contacted: bool = False
     held: bool = False
@@ -146,6 +147,8 @@ class ImpactRecord:
     seal_losses: list = field(default_factory=list)
     final_adhesion: float = 0.0
     final_speed: float = 0.0
+    #: the airframe slower than ``model.solver.rest_speed`` at the last step
+    final_rest: bool = False
     build_time: float = 0.0
     solve_time: float = 0.0
     history: dict | None = None
@@ -246,6 +249,8 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvo
     rel = 0.0
     th0 = B[0, _cup.B_TH]
     for i in range(1, B.shape[0]):
+        if stops[i, 5] == 0.0:
+            continue
         r = abs(B[i, _cup.B_TH] - th0)
         if r > rel:
             rel = r
@@ -321,6 +326,16 @@ class ImpactModel:
             self.h = float(s.step_size)
         elif s.fidelity == "reduced":
             self.h = float(model.solver.reduced_step_size)
+            if grip.mount.compliant:
+                if grip.kind == "wheel":
+                    # not reproduced: the reduced wheel with hinged holders peels where the full
+                    # model holds (70 deg, (0.3, -0.5) m/s, 1 N m/rad: phi_e -4 and -28 deg)
+                    from cupmech.errors import CupmechInputError
+
+                    raise CupmechInputError(f"{grip.name}: mount.bending_stiffness > 0 on a wheel gripper needs "
+                                            "fidelity 'full' (the reduced model does not reproduce it)")
+                # the light holders on their hinges under the explicit contact loads
+                self.h = min(self.h, float(model.solver.mount_step_size))
         else:
             self.h = float(model.solver.full_step)
         self.cc = cup_constants(grip.cup, model, m_ref=quad.mass.system / 4.0)
@@ -335,6 +350,11 @@ class ImpactModel:
         self.m_sys = m_sys
         self.weight = m_sys * g
         thrust = m_sys * g  # Eq. (16): F1 + F2 = m g, aligned with Z_q
+        # the vehicle holding the surface's attitude (its lifts enter the pre-step loads) or the
+        # constant thrust load cut at the perch (quadrotor.control.contact_thrust)
+        self._hold = AttitudeHold(quad) if quad.control.contact_thrust == "attitude_hold" else None
+        if self._hold is not None:
+            thrust = 0.0
 
         # initial placement: angle phi_e, lowest point STANDOFF above the surface
         ang = s.phi_e
@@ -359,7 +379,14 @@ class ImpactModel:
         # the pre-step's loads on every body (fx, fy, m at the COM), one object for all
         from cupmech.model._exu import add_generalized_forces
 
-        load_nodes = [self.air.node] + [gh.node for gh in self.grippers if gh.node >= 0]
+        # the fixed cups' holders on compliant mounts take their mass off the airframe
+        m_hold_air = sum(hd.mass for gh in self.grippers if gh.node < 0 for hd in gh.holders)
+        if m_hold_air > 0.0:
+            m_air -= m_hold_air
+            mbs.SetObjectParameter(self.air.body, "mass", m_air)
+        holder_nodes = [(hd.node, hd.mass) for gh in self.grippers for hd in gh.holders]
+        load_nodes = ([self.air.node] + [gh.node for gh in self.grippers if gh.node >= 0]
+                      + [nd for nd, _ in holder_nodes])
         self._load_obj = add_generalized_forces(mbs, load_nodes)
         self._F = np.zeros(3 * len(load_nodes))
         self._add_extras(mbs)
@@ -374,19 +401,26 @@ class ImpactModel:
                 b = _Body()
                 b.node, b.mass = gh.node, gh.mass
                 bodies.append(b)
+        #: sliders are rows 1 .. n_sliders of the body table, the cups' holders follow
+        self._n_sliders = len(bodies) - 1
+        for nd, m in holder_nodes:
+            b = _Body()
+            b.node, b.mass = nd, m
+            bodies.append(b)
         for b in bodies:
             b.i0 = int(mbs.GetNodeODE2Index(b.node))
             ref = mbs.GetNodeOutput(b.node, exu.OutputVariableType.Coordinates, exu.ConfigurationType.Reference)
             b.rx, b.ry, b.rth = float(ref[0]), float(ref[1]), float(ref[2])
         self.bodies = bodies
         # chute end stops applied by the pre-step kernel (model.solver.reduced_chute_stops):
-        # per body row (k, c, lower, upper, torque of the step), k = 0: none
-        self._stops = np.zeros((len(bodies), 5))
+        # per body row (k, c, lower, upper, torque of the step, slider flag), k = 0: none
+        self._stops = np.zeros((len(bodies), 6))
         ib = 1
         for gh in self.grippers:
             if gh.node >= 0:
                 if gh.stops is not None:
                     self._stops[ib, :4] = gh.stops
+                self._stops[ib, 5] = 1.0
                 ib += 1
         self.cups = []
         ib = 1
@@ -396,6 +430,8 @@ class ImpactModel:
         n_cups = sum(len(gh.mounts) for gh in self.grippers)
         # the state of all cups, one row each, shared by the step kernel and the CupState views
         self._S = np.zeros((n_cups, _cup.N_STATE))
+        ih = 1 + self._n_sliders
+        self._carrier = {}                   # holder body row -> its carrier's row
         for gh in self.grippers:
             carrier = 0
             if gh.node >= 0:
@@ -404,12 +440,16 @@ class ImpactModel:
             for mt in gh.mounts:
                 cu = _Cup()
                 cu.name, cu.body = mt.name, (0 if mt.carrier < 0 else carrier)
+                if mt.holder >= 0:
+                    self._carrier[ih + mt.holder] = cu.body
+                    cu.body = ih + mt.holder
                 cu.cx, cu.cy, cu.nx, cu.ny = mt.cx, mt.cy, mt.nx, mt.ny
                 cu.state = CupState(v0, row=self._S[len(self.cups)])
                 cu.state.s[_cup.S_CY] = 1.0
                 self.cups.append(cu)
+            ih += len(gh.holders)
         self.springs = [gh.spring for gh in self.grippers if gh.spring >= 0]
-        self._r_cm = slider_com_geometry(grip)[0] if grip.kind == "wheel" else 0.0
+        self._r_cm = next((gh.r_cm for gh in self.grippers if gh.node >= 0), 0.0)
         # chute friction: (body index, connector, mu_c r_c) of every slider with a frictional chute
         self._chutes = []
         ib = 1
@@ -554,11 +594,28 @@ class ImpactModel:
             return False
         self._rebase = False
         self._pneumatics_done(dt)
+        if self._hold is not None:
+            self._vehicle_loads(dt)
         mbs.SetObjectParameter(self._load_obj, "forceVector", self._F)
         B = self._B
         for ib, conn, arm in self._chutes:
             mbs.SetObjectParameter(conn, "dynamicFrictionForce", arm * math.hypot(B[ib, _cup.B_FX], B[ib, _cup.B_FY]))
         return self._bookkeeping(mbs, t)
+
+    def _vehicle_loads(self, dt: float):
+        """The rotor lifts of the attitude-holding vehicle (:class:`AttitudeHold`), advanced by
+        ``dt`` [s] (the pneumatics' clock: 0 for a step the solver retries), on the airframe's
+        row of the pre-step loads: the collective along Z_q at the predicted angle, as the
+        contact loads, and the roll moment; the loop reads the angle at the start of the step."""
+        a = self._B[0]
+        f, m = self._hold.step(a[_cup.B_TH] - self._prm[_cup.P_LAG] * a[_cup.B_OM], a[_cup.B_OM], dt)
+        fx, fy = -a[_cup.B_S] * f, a[_cup.B_C] * f
+        a[_cup.B_FX] += fx
+        a[_cup.B_FY] += fy
+        a[_cup.B_M] += m
+        self._F[0] += fx
+        self._F[1] += fy
+        self._F[2] += m
 
     def _apply_loads(self, mbs):
         """Hand the bodies' loads (``fx, fy, m`` of every row of ``_B``, the chute end stops'
@@ -623,10 +680,15 @@ class ImpactModel:
         if rec.t_perch is None and ok:
             rec.t_perch = t
             rec.perch_cup = ",".join(sealed_names)
-            mbs.SetLoadParameter(self.air.load_thrust, "loadVector", [0.0, 0.0, 0.0])
+            if self._hold is None:
+                mbs.SetLoadParameter(self.air.load_thrust, "loadVector", [0.0, 0.0, 0.0])
+            elif self.s.quad.control.stall == "at_perch":
+                self._hold.stall()
+                rec.t_stall = t
         speed = math.hypot(vx, vy)
         rec.final_adhesion = adhesion
         rec.final_speed = speed
+        rec.final_rest = speed < self.s.model.solver.rest_speed
         rec.sealed_cups_end = sealed_names
         solver = self.s.model.solver
         # at rest on the cups: a sealed cup below ambient and the airframe slower than
@@ -645,7 +707,13 @@ class ImpactModel:
             elif self._t_unsealed is None:
                 self._t_unsealed = t
             if t - rec.t_perch >= solver.hold_time:
-                if self._t_rest is not None and t - self._t_rest >= solver.hold_time:
+                if self._stall_due(t):
+                    # at rest on its cups with the motors running: the height does not change,
+                    # the vehicle is stalled, and the perch must then come to rest again
+                    self._hold.stall()
+                    rec.t_stall = t
+                    self._t_rest = t
+                elif self._t_rest is not None and t - self._t_rest >= solver.hold_time:
                     rec.held = True
                     return False
                 if not sealed_names and (solver.seal_loss_end == "after_hold"
@@ -661,6 +729,13 @@ class ImpactModel:
             rec.never_contacted = True
             return False
         return True
+
+    def _stall_due(self, t: float) -> bool:
+        """Whether the attitude-holding vehicle is stalled now: its motors run and it has been
+        at rest on its cups (its height unchanged) for ``quadrotor.control.stall_period``."""
+        hold = self._hold
+        return (hold is not None and hold.running and self._t_rest is not None
+                and t - self._t_rest >= self.s.quad.control.stall_period)
 
     def pivot_torque(self, i: int) -> float:
         """Moment [N m] of the contact and suction loads on slider body ``i`` (``bodies[i]``,
@@ -682,9 +757,12 @@ class ImpactModel:
             for cu in self.cups:
                 for k in _CUP_HISTORY:
                     hst[f"{cu.name}:{k}"] = []
-            for i in range(1, len(self.bodies)):
+            for i in range(1, 1 + self._n_sliders):
                 for k in ("", ":pivot_torque", ":fx", ":fy"):
                     hst[f"slider{i}{k}"] = []
+            for cu in self.cups:
+                if cu.body > self._n_sliders:
+                    hst[f"{cu.name}:bend"] = []
         B = self._B
         a = B[0].tolist()
         hst["t"].append(t)
@@ -710,7 +788,11 @@ class ImpactModel:
             row = st.s
             for k, i in _CUP_HISTORY_ROW:
                 hst[f"{cu.name}:{k}"].append(float(row[i]))
-        for i in range(1, len(self.bodies)):
+        for cu in self.cups:
+            if cu.body > self._n_sliders:
+                # the holder's bend relative to its carrier (airframe, or the slider of its gripper)
+                hst[f"{cu.name}:bend"].append(B[cu.body, _cup.B_TH] - B[self._carrier[cu.body], _cup.B_TH])
+        for i in range(1, 1 + self._n_sliders):
             b = B[i].tolist()
             hst[f"slider{i}"].append(b[_cup.B_TH] - a[_cup.B_TH])
             hst[f"slider{i}:pivot_torque"].append(self.pivot_torque(i))

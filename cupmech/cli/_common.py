@@ -14,7 +14,8 @@ import math
 import sys
 from typing import Any, Callable
 
-__all__ = ["emit", "add_json_flag", "add_execution_flags", "finite_float", "to_jsonable", "trials_scale"]
+__all__ = ["emit", "add_json_flag", "add_execution_flags", "finite_float", "to_jsonable", "trials_scale",
+           "number_overrides", "check_impact_overrides"]
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -105,3 +106,67 @@ def add_execution_flags(parser) -> None:
                         help="worker processes (default: one per core)")
     parser.add_argument("--fresh", action="store_true", help="discard results of another study or model version in DIR")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def number_overrides(items) -> dict:
+    """``{key: float}`` of repeated ``--override KEY=NUMBER`` (``<stem>:<section>.<key>=<SI number>``).
+
+    Only the syntax is checked here; the keys and values are checked against the design files by
+    the caller (:func:`cupmech.simulate.impact.load_impact_designs`), which names the field and its
+    allowed range.
+    """
+    from cupmech.errors import CupmechInputError
+
+    ov = {}
+    for kv in items or ():
+        k, eq, v = kv.partition("=")
+        if not eq or ":" not in k:
+            raise CupmechInputError(f"--override: needs KEY=NUMBER, KEY = <stem>:<section>.<key>, NUMBER in SI "
+                                    f"units (e.g. surface:contact.mu=0.306), got {kv!r}")
+        try:
+            x = float(v)
+        except ValueError:
+            x = math.nan
+        if not math.isfinite(x):
+            raise CupmechInputError(f"--override {k}: value must be a finite number in SI units, got {v!r}")
+        ov[k.strip()] = x
+    return ov
+
+
+def _field_range(designs: dict, key: str) -> str:
+    """``allowed range [lo, hi] unit`` of the design field an override key addresses, or ''."""
+    from cupmech.design.loader import _range_of
+
+    stem, _, path = key.partition(":")
+    g = designs["gripper"]
+    roots = {"ss_cup": g.cup, "cup": g.cup, "quadrotor": designs["quad"], "pneumatics": designs["pneumatics"],
+             "surface_glass": designs["surface"], "surface": designs["surface"], "model": designs["model"]}
+    obj = roots.get(stem, g)
+    parts = path.split(".")
+    try:
+        for p in parts[:-1]:
+            obj = getattr(obj, p)
+        return _range_of(type(obj).model_fields.get(parts[-1]))
+    except (AttributeError, TypeError):
+        return ""
+
+
+def check_impact_overrides(gripper, overrides: dict) -> None:
+    """Refuse overrides that the impact's design files do not accept, in one line with the range."""
+    if not overrides:
+        return
+    from cupmech.errors import CupmechInputError
+    from cupmech.simulate.impact import load_impact_designs
+
+    try:
+        load_impact_designs(gripper, overrides=overrides)
+    except CupmechInputError as exc:
+        designs = load_impact_designs(gripper)
+        for key, value in overrides.items():
+            try:
+                load_impact_designs(gripper, overrides={key: value})
+            except CupmechInputError as one:
+                rng = _field_range(designs, key).removesuffix(" 1")  # unit "1" = dimensionless
+                msg = str(one).split(": ", 1)[-1] if str(one).startswith("override ") else str(one)
+                raise CupmechInputError(f"--override {key}={value:g}: {msg}" + (f"; {rng}" if rng else "")) from None
+        raise exc from None

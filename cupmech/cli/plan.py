@@ -17,7 +17,8 @@ velocity. Fields (JSON keys / CSV columns), SI units except the inclination:
 Output per scenario: ``T`` [s] (null when infeasible), ``terminal`` (y, z, vy, vz, ay, az),
 ``feasible``, ``solve_time_s``, ``limits`` (m, J, d_s, F_max, z_min, z_max, v_min, v_max, g as
 used), plus ``status`` (``found``, ``stopped`` = T below --t-stop, ``infeasible``) and
-``method``. ``--batch`` prints a JSON array in input order. All rows are validated before any
+``method``; an infeasible scenario also gets ``binding`` (:func:`cupmech.planner.search.binding_limit`:
+the limit that keeps the closest trajectory of the search range infeasible). ``--batch`` prints a JSON array in input order. All rows are validated before any
 output; a bad field gives one line naming it and its range, exit code 2.
 """
 
@@ -52,9 +53,26 @@ FIELDS = {
 }
 _CONDITION_FIELDS = ("dv_ys", "dv_zs", "l_zs")
 
+#: what the planner's limits are (``--help`` epilog; the same text is in the README)
+LIMITS_HELP = (
+    "Limits (the quadrotor design file, geometry/quadrotor.toml [limits], as used in the output's 'limits'): "
+    "F_max [N] is the upper bound of each rotor pair's lift F1, F2 (paper Eq. 12; the lower bound is 0). "
+    "It is derived, not printed in the paper: Sec. III-D puts the terminal thrust m g (Eq. 16) in the middle "
+    "of the collective range, so F1 + F2 in [0, 2 m g] and F_max = m g = 0.945 kg x 9.8 m/s^2 = 9.26 N "
+    "(collective 0-18.5 N). z_min, z_max [m] bound the height and v_min, v_max [m/s] both velocity "
+    "components (Eq. 11). An infeasible scenario names the limit that binds (z_min, z_max, v_min, v_max, "
+    "F_min = a lift below 0, F_max) on the trajectory of the search range that comes closest to feasible."
+)
+
 
 def register(sub) -> None:
-    p = sub.add_parser("plan", help="minimum-time perching trajectory for one scenario or a batch")
+    p = sub.add_parser(
+        "plan", help="minimum-time perching trajectory for one scenario or a batch",
+        description="Minimum terminal time T and terminal state of a perch (paper Sec. III, Algorithm 1). "
+                    "A scenario is a JSON object of the fields " + ", ".join(FIELDS) + " (SI units, phi_s_deg in "
+                    "degrees; example studies/scenario_example.json); dv_ys, dv_zs, l_zs may come from a map's "
+                    "summary.json instead (--summary, --design).",
+        epilog=LIMITS_HELP)
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--scenario", metavar="FILE.json", help="one scenario as a JSON object")
     src.add_argument("--batch", metavar="FILE.csv", help="CSV with columns " + ",".join(FIELDS))
@@ -66,7 +84,9 @@ def register(sub) -> None:
                    help="stop threshold [s] of Algorithm 1 (default 0.4); a smaller T gives status 'stopped'")
     p.add_argument("--summary", metavar="FILE", default=None,
                    help="summary.json of 'cupmech map' giving dv_ys, dv_zs, l_zs when not in the scenario")
-    p.add_argument("--design", metavar="NAME", default=None, help="design key in --summary (e.g. md_gripper)")
+    p.add_argument("--design", metavar="NAME", default=None,
+                   help="design key in --summary: the gripper's name, e.g. MD-Gripper or Conv-Cups "
+                        "(the keys under \"designs\" in summary.json)")
     add_json_flag(p)
     p.set_defaults(func=run)
 
@@ -159,6 +179,11 @@ def solve_scenario(sc: dict, limits, method: str = "fast", t_stop: float = 0.4, 
     S0 = QuadState(sc["y0"], sc["z0"], sc["vy0"], sc["vz0"], sc["ay0"], sc["az0"])
     pred = SurfacePrediction(sc["ys"], sc["zs"], sc["vys"], sc["vzs"], phi_s)
     res = plan(S0, pred, cond, limits, method=method, t_stop=t_stop)
+    binding = None
+    if not res.feasible:
+        from cupmech.planner.search import binding_limit
+
+        binding = binding_limit(S0, pred, cond, limits)
     return {
         "T": res.T if res.feasible else None,
         "terminal": res.terminal.to_dict() if (res.feasible and res.terminal is not None) else None,
@@ -168,12 +193,30 @@ def solve_scenario(sc: dict, limits, method: str = "fast", t_stop: float = 0.4, 
         "status": res.status,
         "method": res.method,
         "conditions": cond.to_dict(),
+        "binding": binding,
     }
+
+
+def infeasible_text(b: dict | None) -> str:
+    """One line: why no T was found, naming the binding limit of :func:`binding_limit`'s result."""
+    if b is None:
+        return "infeasible (no T in the search range)"
+    if b["feasible"]:  # the search's own test missed a T that the dense scan passes
+        return f"infeasible for the search (no T on its grid passes; T = {b['T']:.2f} s passes on a finer scan)"
+    what = {"z_min": ("z falls to", "below"), "z_max": ("z rises to", "above"),
+            "v_min": ("a velocity reaches", "below"), "v_max": ("a velocity reaches", "above"),
+            "F_min": ("a rotor-pair lift falls to", "below"), "F_max": ("a rotor-pair lift reaches", "above")}
+    verb, side = what[b["limit"]]
+    lim = "0 (lift >= 0)" if b["limit"] == "F_min" else f"{b['limit']} = {b['bound']:g} {b['unit']}"
+    others = [k for k in b["violated"] if k != b["limit"]]
+    also = f"; also violated there: {', '.join(others)}" if others else ""
+    return (f"infeasible: limit {b['limit']} binds (no T in 0-10 s passes; closest at T = {b['T']:.2f} s, where "
+            f"{verb} {b['worst']:.3g} {b['unit']}, {side} {lim}{also})")
 
 
 def _text_one(o: dict) -> str:
     if not o["feasible"]:
-        return f"infeasible (no T in the search range)  solve {o['solve_time_s'] * 1e3:.2f} ms"
+        return f"{infeasible_text(o.get('binding'))}  solve {o['solve_time_s'] * 1e3:.2f} ms"
     t = o["terminal"]
     return (f"T = {o['T']:.3f} s  [{o['status']}, {o['method']}]  solve {o['solve_time_s'] * 1e3:.2f} ms\n"
             f"terminal: y {t['y']:.4f} m, z {t['z']:.4f} m, vy {t['vy']:.4f} m/s, vz {t['vz']:.4f} m/s, "
@@ -209,7 +252,8 @@ def run(args) -> int:
             lines = [f"{'#':>4} {'T [s]':>8} {'status':>10} {'solve [ms]':>10}"]
             for i, o in enumerate(out, start=1):
                 T = f"{o['T']:.3f}" if o["T"] is not None else "-"
-                lines.append(f"{i:>4} {T:>8} {o['status']:>10} {o['solve_time_s'] * 1e3:>10.2f}")
+                why = f"  {o['binding']['limit']} binds" if o.get("binding") else ""
+                lines.append(f"{i:>4} {T:>8} {o['status']:>10} {o['solve_time_s'] * 1e3:>10.2f}{why}")
             return "\n".join(lines)
         emit(out, args.json, text=table)
     return 0

@@ -338,19 +338,12 @@ def _run_convergence(a) -> int:
 
 def _number_overrides(items, simulator: str) -> dict:
     """``{key: float}`` of ``--override KEY=NUMBER``, checked against the design files."""
-    ov = {}
-    for kv in items:
-        k, _, v = kv.partition("=")
-        try:
-            ov[k] = float(v)
-        except ValueError:
-            raise CupmechInputError(f"--override: needs KEY=NUMBER (e.g. surface:contact.mu=0.306), got {kv!r}") from None
+    from cupmech.cli._common import check_impact_overrides, number_overrides
     from cupmech.validate.points import SIMULATOR
 
+    ov = number_overrides(items)
     if simulator == SIMULATOR:
-        from cupmech.simulate.impact import load_impact_designs
-
-        load_impact_designs("md_gripper.toml", overrides=ov)
+        check_impact_overrides("md_gripper.toml", ov)
     return ov
 
 

@@ -15,12 +15,26 @@ yellow for the Conv-Cups). Angles are shown in degrees.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 __all__ = [
     "new_figure", "save_figure", "design_color", "plot_velocity_map", "plot_attitude_windows",
     "plot_design_study", "plot_campaign_phi_e", "plot_campaign_velocities", "OUTCOME_STYLE", "MOTION_COLOR",
+    "readable",
 ]
+
+#: a number glued to a unit of several words (a study's design key, e.g. ``outer_shore_a=35Shore A``)
+_GLUED_UNIT = re.compile(r"(\d)(Shore [A-Z0-9]+\b)")
+
+
+def readable(text):
+    """``text`` as a plot shows it: a multi-word unit set off from its number (``35 Shore A``).
+
+    Design keys keep the compact form (they name stored points); only what is drawn changes.
+    """
+    return _GLUED_UNIT.sub(r"\1 \2", text) if isinstance(text, str) else text
+
 
 #: marker style per outcome (matplotlib scatter keywords)
 OUTCOME_STYLE = {
@@ -126,7 +140,7 @@ def plot_velocity_map(points, rect=None, ax=None, title: str | None = None, colo
     if b is not None:
         z0, z1, y0, y1 = b
         ax.add_patch(Patch((z0, y0), z1 - z0, y1 - y0, facecolor=color, alpha=0.35, edgecolor=color,
-                           linewidth=1.5, label=label, zorder=1))
+                           linewidth=1.5, label=readable(label), zorder=1))
     for outcome, style in OUTCOME_STYLE.items():
         sel = points[points["outcome"] == outcome]
         if len(sel):
@@ -134,7 +148,7 @@ def plot_velocity_map(points, rect=None, ax=None, title: str | None = None, colo
     ax.set_xlabel(r"$\Delta V_{Z_s}$ (m/s)")
     ax.set_ylabel(r"$\Delta V_{Y_s}$ (m/s)")
     if title:
-        ax.set_title(title, fontsize=10)
+        ax.set_title(readable(title), fontsize=10)
     ax.grid(True, linewidth=0.3, alpha=0.6)
     if legend:
         ax.legend(fontsize=7, loc="best", framealpha=0.8)
@@ -202,13 +216,13 @@ def plot_attitude_windows(groups: dict, windows: dict | None = None, ax=None, ti
                     st.pop("label")
                 seen.add(outcome)
                 ax.scatter([math.degrees(v) for v in sel["phi_e"]], [y] * len(sel), **st)
-    ax.set_yticks(range(len(labels)), list(reversed(labels)))
+    ax.set_yticks(range(len(labels)), [readable(str(x)) for x in reversed(labels)])
     ax.set_ylim(-0.8, len(labels) - 0.4)
     ax.set_xlabel(r"attitude error $\phi_e$ (deg)")
     ax.axvline(0.0, color="0.6", lw=0.6, zorder=0)
     ax.grid(True, axis="x", linewidth=0.3, alpha=0.6)
     if title:
-        ax.set_title(title, fontsize=10)
+        ax.set_title(readable(title), fontsize=10)
     if legend and seen:
         ax.legend(fontsize=7, loc="best", framealpha=0.8)
     return ax
@@ -259,7 +273,7 @@ def plot_design_study(summary: dict, param: str, quantity: str = "rectangle", co
     for n, ((design, others), pts) in enumerate(sorted(series.items(), key=lambda kv: (kv[0][0], kv[0][1]))):
         pts.sort(key=lambda p: p[0])
         x = [p[0] for p in pts]
-        tag = design + ("" if not others else " (" + ", ".join(f"{k.rpartition('.')[2]}={v:.4g}" for k, v in others) + ")")
+        tag = readable(design + ("" if not others else " (" + ", ".join(f"{k.rpartition('.')[2]}={v:.4g}" for k, v in others) + ")"))
         mk = markers[n % len(markers)]
         if quantity == "rectangle":
             for name, (lo, hi), ls in (("ΔV_Zs extent", ("dv_zs_min", "dv_zs_max"), "-"),
@@ -278,7 +292,7 @@ def plot_design_study(summary: dict, param: str, quantity: str = "rectangle", co
             ax.axhline(0.0, color="0.6", lw=0.6)
             ax.set_ylabel(r"attitude window $\phi_e$ (deg)")
     short = param.rpartition(".")[2]
-    ax.set_xlabel(f"{short} ({unit})" if unit and unit != "1" else short)
+    ax.set_xlabel(readable(f"{short} ({unit})") if unit and unit != "1" else short)
     ax.grid(True, linewidth=0.3, alpha=0.6)
     if series:
         ax.legend(fontsize=7, loc="best", framealpha=0.8)
@@ -368,7 +382,7 @@ def plot_campaign_phi_e(impacts, windows: dict | None = None, paper: dict | None
     ax.axhline(0.0, color="0.6", lw=0.6, zorder=0)
     ax.grid(True, axis="y", linewidth=0.3, alpha=0.6)
     if title:
-        ax.set_title(title, fontsize=10, pad=14)
+        ax.set_title(readable(title), fontsize=10, pad=14)
     if legend:
         h, lab = ax.get_legend_handles_labels()
         h += [Patch(facecolor=c, edgecolor="0.2", label=m) for m, c in MOTION_COLOR.items()]

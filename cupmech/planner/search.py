@@ -41,7 +41,7 @@ from cupmech.planner.limits import PlannerLimits
 from cupmech.planner.minjerk import PlanarTrajectory, QuadState, plan_planar
 from cupmech.planner.surface import SurfacePrediction
 
-__all__ = ["SearchResult", "Algorithm1", "FastSearch", "plan", "T_STOP"]
+__all__ = ["SearchResult", "Algorithm1", "FastSearch", "plan", "binding_limit", "T_STOP"]
 
 #: the paper's stop threshold: no new plan when T < 0.4 s (Algorithm 1, lines 37-41)
 T_STOP = 0.4
@@ -447,3 +447,54 @@ def plan(S0: QuadState, prediction, conditions: TerminalConditions, limits: Plan
     else:
         raise CupmechInputError(f"plan: method must be 'fast' or 'alg1', got {method!r}")
     return s.solve(S0, prediction, now=0.0)
+
+
+#: the bounds of Eqs. (11)-(12) that :func:`binding_limit` names, with their unit
+_BOUNDS = {"z_min": "m", "z_max": "m", "v_min": "m/s", "v_max": "m/s", "F_min": "N", "F_max": "N"}
+
+
+def binding_limit(S0: QuadState, prediction, conditions: TerminalConditions, limits: PlannerLimits, *,
+                  t_max: float = 10.0, step: float = 0.01, n_samples: int = DEFAULT_SAMPLES) -> dict:
+    """The bound of Eqs. (11)-(12) that keeps a perch unplannable, for a user-facing message.
+
+    A search that finds no T says only that none passed the test; a designer needs to know which
+    limit to relax. The trajectories of T = step, 2 step, ..., t_max (the searches' range) are
+    sampled as the feasibility test samples them; the T whose smallest slack (normalised by each
+    range's width, or by F_max, as :meth:`FeasibilityChecker.check_raw`) is largest is the one
+    closest to feasible, and its smallest slack names the binding bound.
+
+    Returns
+    -------
+    dict
+        ``limit`` (``z_min``, ``z_max``, ``v_min``, ``v_max``, ``F_min`` = a rotor-pair lift
+        below 0, ``F_max``), ``bound`` (the limit's value), ``unit``, ``worst`` (the sampled
+        quantity at its worst point on that trajectory: z [m], y' or z' [m/s], F1 or F2 [N]),
+        ``T`` [s] of the closest trajectory, ``violated`` (every bound violated there) and
+        ``feasible`` (True when some T of the range passes: nothing binds).
+    """
+    if not (math.isfinite(step) and 1e-4 <= step <= 1.0):
+        raise CupmechInputError(f"binding_limit: step must be in [1e-4, 1] s, got {step!r}")
+    _check_common(limits, conditions, 0.0, t_max)
+    T = np.arange(1, int(math.floor(t_max / step + 1e-9)) + 1) * step
+    ST = get_terminal_states(prediction, T, conditions, limits.g)
+    dy, dz, fi = FeasibilityChecker(limits, n_samples).profiles(S0, ST, T)
+    L = limits
+    z, vy, vz = dz[0], dy[1], dz[1]
+    F_lo, F_hi = np.minimum(fi.F1, fi.F2), np.maximum(fi.F1, fi.F2)
+    dz_w, dv_w = L.z_max - L.z_min, L.v_max - L.v_min
+    worst = {  # per bound: (normalised slack per T, the quantity at its worst sample per T)
+        "z_min": ((z.min(axis=1) - L.z_min) / dz_w, z.min(axis=1)),
+        "z_max": ((L.z_max - z.max(axis=1)) / dz_w, z.max(axis=1)),
+        "v_min": ((np.minimum(vy, vz).min(axis=1) - L.v_min) / dv_w, np.minimum(vy, vz).min(axis=1)),
+        "v_max": ((L.v_max - np.maximum(vy, vz).max(axis=1)) / dv_w, np.maximum(vy, vz).max(axis=1)),
+        "F_min": (F_lo.min(axis=1) / L.F_max, F_lo.min(axis=1)),
+        "F_max": ((L.F_max - F_hi.max(axis=1)) / L.F_max, F_hi.max(axis=1)),
+    }
+    names = list(worst)
+    slack = np.nan_to_num(np.array([worst[k][0] for k in names]), nan=-np.inf)
+    i = int(np.argmax(slack.min(axis=0)))
+    j = int(np.argmin(slack[:, i]))
+    bounds = {"z_min": L.z_min, "z_max": L.z_max, "v_min": L.v_min, "v_max": L.v_max, "F_min": 0.0, "F_max": L.F_max}
+    return {"limit": names[j], "bound": bounds[names[j]], "unit": _BOUNDS[names[j]],
+            "worst": float(worst[names[j]][1][i]), "T": float(T[i]),
+            "violated": [k for k, s in zip(names, slack[:, i]) if s < 0], "feasible": bool(slack[:, i].min() >= 0)}

@@ -106,6 +106,20 @@ def test_step3_map_terminal_plan(tmp_path, capsys):
     assert out["feasible"] and out["conditions"]["dv_zs"] == pytest.approx(term["dv_zs"])
 
 
+def test_first_screen_python_example(tmp_path, monkeypatch):
+    """The README's first Python block runs as printed (on the smoke study's velocity sweep)."""
+    code = README[README.index("```python") + 9:README.index("```", README.index("```python") + 9)]
+    study = tmp_path / "studies" / "smoke.toml"
+    study.parent.mkdir()
+    text = (ROOT / "studies" / "smoke.toml").read_text()
+    study.write_text(text[:text.index('[[sweeps]]\nname = "attitude"')])
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile(code, "README first screen", "exec"), ns)
+    assert (tmp_path / "out" / "smoke" / "summary.json").exists()
+    assert ns["r"].outcome in ("success", "v_failure", "a_failure") and len(ns["df"]) > 0
+
+
 def test_step4_python_api(tmp_path, monkeypatch):
     block = README[README.index("### 4. The Python API"):]
     code = block[block.index("```python") + 9:block.index("```", block.index("```python") + 9)]

@@ -324,7 +324,7 @@ class ModelContact(_Section):
     friction_regularisation: Q("m/s", gt=0, le=1)
     airframe_stiffness: Q("N/m", gt=0, le=1e9)
     pad_damping_ratio: Q("1", ge=0, le=2) = 0.15
-    holder_stop_depth: Q("m", ge=0, le=0.02) = 1.0e-3
+    holder_stop_depth: Q("m", ge=0, le=0.02) = 0.0
     holder_stop_stiffness_ratio: Q("1", ge=1, le=1e4) = 20.0
 
 
@@ -345,36 +345,34 @@ class ModelSolver(_Section):
     end_time: Q("s", gt=0, le=10)
     hold_time: Q("s", gt=0, le=10) = 0.05
     rest_speed: Q("m/s", gt=0, le=10) = 0.1
-    #: when a perched run that has lost every seal ends (geometry/model.toml): "after_hold" = at
-    #: any instant without a sealed cup from hold_time after the perch on, "continuous" = once no
-    #: cup has been sealed for hold_time continuously
-    seal_loss_end: Literal["after_hold", "continuous"] = "after_hold"
+    #: a perched run that has lost every seal ends once no cup has been sealed for hold_time
+    #: continuously (geometry/model.toml)
+    seal_loss_end: Literal["continuous"] = "continuous"
     reduced_step_size: Q("s", gt=0, le=1e-2) = 2.0e-4
     #: largest step of the reduced model with compliant cup mounts (geometry/model.toml)
     mount_step_size: Q("s", gt=0, le=1e-2) = 5.0e-5
     #: step of the full (ANCF-lip) impact model (geometry/model.toml); None: step_size
-    full_step_size: Q("s", gt=0, le=1e-2) | None = None
+    full_step_size: Q("s", gt=0, le=1e-2) | None = 5.0e-5
     #: where in its step the full model evaluates the lips' follower pressure, as a fraction of
-    #: the step ahead of its start (0.5: the middle; 0: the start, impact-0.16.0 and before);
-    #: geometry/model.toml
+    #: the step ahead of its start (0.5: the middle); geometry/model.toml
     full_pressure_lead: Q("1", ge=0, le=1) = 0.5
     load_predictor: Q("1", ge=0, le=1) = 1.0
-    #: Newton method of the reduced model's generalized-alpha steps: "full" (Jacobian every
-    #: iteration) or "modified" (Exudyn's reused Jacobian); geometry/model.toml
-    reduced_newton: Literal["full", "modified"] = "full"
+    #: Newton method of the reduced model's generalized-alpha steps: full Newton (the Jacobian
+    #: every iteration); geometry/model.toml
+    reduced_newton: Literal["full"] = "full"
     #: relative residual reduction at which the reduced model's Newton iteration stops
     reduced_newton_tolerance: Q("1", gt=0, le=1e-3) = 1.0e-6
     #: relative residual reduction at which the full model's (modified) Newton iteration stops
     full_newton_tolerance: Q("1", gt=0, le=1e-2) = 1.0e-4
-    #: the MD-Gripper's chute end stops in the reduced model: "exudyn" (the limit stops of
-    #: Exudyn's CoordinateSpringDamperExt, implicit) or "explicit" (the same spring-damper law
-    #: in the pre-step kernel, a plain spring-damper connector in Exudyn); geometry/model.toml
-    reduced_chute_stops: Literal["exudyn", "explicit"] = "explicit"
-    #: the reduced model's Newton Jacobian: "exact" or "no_connector_derivative" (the
-    #: derivative of the joints' and connectors' own Jacobians neglected, Exudyn's
-    #: numericalDifferentiation.jacobianConnectorDerivative = False; the residual, hence the
-    #: solution, is unchanged); geometry/model.toml
-    reduced_jacobian: Literal["exact", "no_connector_derivative"] = "no_connector_derivative"
+    #: the MD-Gripper's chute end stops in the reduced model: "explicit" (the spring-damper law
+    #: of the stops in the pre-step kernel, a plain spring-damper connector in Exudyn);
+    #: geometry/model.toml
+    reduced_chute_stops: Literal["explicit"] = "explicit"
+    #: the reduced model's Newton Jacobian: "no_connector_derivative" (the derivative of the
+    #: joints' and connectors' own Jacobians neglected, Exudyn's numericalDifferentiation
+    #: .jacobianConnectorDerivative = False; the residual, hence the solution, is exact);
+    #: geometry/model.toml
+    reduced_jacobian: Literal["no_connector_derivative"] = "no_connector_derivative"
 
     @property
     def full_step(self) -> float:
@@ -383,41 +381,26 @@ class ModelSolver(_Section):
 
 
 class ModelReducedLip(_Section):
-    law: Literal["ancf_table", "prb"] = "ancf_table"
+    """The reduced (pseudo-rigid) lip's law (cupmech/model/cup.py; geometry/model.toml): the
+    full model's ANCF lip tabulated (``table`` in data/), the chamber of the lip section, the
+    free lip's swing mode, the aligned cup's edge force at every angle, no friction hysteresis,
+    a sealed edge held by the free lip's reach, the aligned pressure length scaled for lips
+    steeper than the aligned cup's, free edges leaking at their vacuum-steepened face, and the
+    lip section's volume for a pulled cup."""
+
+    law: Literal["ancf_table"] = "ancf_table"
     table: str = "reduced_lip_table.toml"
-    chamber_volume: Literal["vacuum_table", "cone", "lip_section"] = "lip_section"
-    swing: Literal["ancf_mode", "none"] = "ancf_mode"
+    chamber_volume: Literal["lip_section"] = "lip_section"
+    swing: Literal["ancf_mode"] = "ancf_mode"
     #: where the vacuum share of a lip edge's force acts, as a fraction of the pressure length
     #: inside the edge (0.5: the middle of the uniformly loaded strip; geometry/model.toml)
     pressure_centre: Q("1", ge=0, le=1) = 0.5
-    force_by_angle: Literal["ancf", "aligned"] = "aligned"
-    #: friction hysteresis of a lip edge: "ancf_return" = the ANCF lip's return branch (a
-    #: released edge pushes less than a pressed one, lip table return_*), "none" = the loading
-    #: table both ways (geometry/model.toml)
-    hysteresis: Literal["ancf_return", "none"] = "none"
-    #: when a sealed lip edge short of the surface lets go and what it carries on the way:
-    #: "ancf_pull" = the ANCF lip edge pulled off (lip table sealed_*), "free_reach" = the free
-    #: lip's reach under the vacuum, "ancf_pull_rate" = "ancf_pull" with the opening height of
-    #: the ANCF edge pulled off at the speed at which the edge rises (lip table
-    #: sealed_open_*_speed*; geometry/model.toml)
-    sealed_edge: Literal["ancf_pull", "ancf_pull_rate", "free_reach"] = "free_reach"
-    #: the vacuum share of a lip edge: "aligned" = the aligned cup's pressure_length_m (the vacuum
-    #: on while pressed), "seal_first" = sealed first, then the vacuum, by the lip's angle to the
-    #: surface (lip table seal_first_*; geometry/model.toml), "seal_first_steep" = aligned for lips
-    #: at or flatter than the aligned cup's angle, scaled by the seal-first table's angle ratio
-    #: for steeper ones (the default since impact-0.18.0)
-    pressure_share: Literal["aligned", "seal_first", "seal_first_steep"] = "seal_first_steep"
-    #: with chamber_volume = "lip_section": the share of the ANCF lips' static collapse under the
-    #: vacuum (lip table volume_ratio) that the chamber follows (0: none; geometry/model.toml)
-    chamber_collapse: Q("1", ge=0, le=1) = 0.0
-    #: leak height of a lip edge out of reach of the surface: "rest" = its rest face (the
-    #: vacuum's steepening ignored), "steepened" = the face of the lip steepened by the vacuum
-    #: to its free equilibrium (lip table reach_m; geometry/model.toml)
-    free_edge_gap: Literal["rest", "steepened"] = "steepened"
-    #: with chamber_volume = "lip_section": the chamber of a sealed cup pulled off the surface,
-    #: "section" = the pseudo-rigid lip section's, "ancf_growth" = plus the ANCF chamber's extra
-    #: growth of an aligned pulled cup (lip table pull_growth_m3; geometry/model.toml)
-    chamber_pull: Literal["section", "ancf_growth"] = "section"
+    force_by_angle: Literal["aligned"] = "aligned"
+    hysteresis: Literal["none"] = "none"
+    sealed_edge: Literal["free_reach"] = "free_reach"
+    pressure_share: Literal["seal_first_steep"] = "seal_first_steep"
+    free_edge_gap: Literal["steepened"] = "steepened"
+    chamber_pull: Literal["section"] = "section"
 
 
 class ModelParams(_Design):

@@ -21,32 +21,22 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
   The contact is at the lip's outer face, half a wall thickness (t1/2) beyond the centre-line
   tip, as in the ANCF lip. When the undeformed face would penetrate the surface, the skirt
   deflects (PRB angle ``b``) so that its tip lies on the surface; that fixes the tip's path and
-  its friction. The edge's normal force has two laws (``model.reduced_lip.law``):
-
-  - ``"ancf_table"`` (default): the full model's ANCF lip tabulated -- the static edge force
-    ``N0(d)`` of an aligned cup at the penetration ``d`` of the rest face (with ``model
-    .reduced_lip.force_by_angle = "ancf"``, not the default, ``N0(d, beta)`` by the angle
-    ``beta`` at which the edge's lip meets the surface, 35 deg for an aligned cup,
-    :func:`_edge_force`), and the share
-    ``dp w l(d)`` of the chamber vacuum ``dp`` that the edge carries to the surface
-    (``data/reduced_lip_table.toml``, written by :mod:`cupmech.model.lipfit`); with
-    ``model.reduced_lip.pressure_share = "seal_first_steep"`` (the default since impact-0.18.0) a
-    lip steeper than the aligned cup's (the low edge of a tilted cup) carries ``l(d)`` times the
-    ratio ``l_sf(beta, d) / l_sf(beta_aligned, d)`` of the lip sealed first, then evacuated
-    (:func:`_pressure_length`). The table holds
+  its friction. The edge's normal force is the full model's ANCF lip tabulated
+  (``model.reduced_lip.law = "ancf_table"``): the static edge force ``N0(d)`` of an aligned cup
+  at the penetration ``d`` of the rest face, at every angle of the lip to the surface, and the
+  share ``dp w l(d)`` of the chamber vacuum ``dp`` that the edge carries to the surface
+  (``data/reduced_lip_table.toml``, written by :mod:`cupmech.model.lipfit`); a lip steeper than
+  the aligned cup's (the low edge of a tilted cup) carries ``l(d)`` times the ratio
+  ``l_sf(beta, d) / l_sf(beta_aligned, d)`` of the lip sealed first, then evacuated
+  (:func:`_pressure_length`). The table holds
     the friction of the spreading lip, so no friction coupling is added; the lip bends past the
     holder face with the table's force until the holder rim meets it. ``N0`` acts at the tip;
     the vacuum share is the atmosphere pressing the lip's outer face onto the surface along
     ``l(d)`` from the edge inwards, so it acts ``model.reduced_lip.pressure_centre * l(d)``
     (0.5: the strip's middle) inside the edge, towards the axis (impact-0.10.0; at the tip, a
     sealed, vacuum-held cup resisted rocking 1.3-2.3x more than the ANCF cup).
-  - ``"prb"``: the closed-form PRB spring, by virtual work of the massless lip including the
-    tip friction, ``N dT_n/dalpha + F_t dT_t/dalpha = U'(alpha) + M_p``: friction opposing the
-    outward slide of a flattening tip stiffens the lip, friction opposing its return softens
-    it (:func:`_lip_tip_contact`); a lip flattened onto the holder face is squeezed like the
-    holder-rim pad. (impact-0.3; ~3-5x stiffer than the ANCF lip over the first 2 mm.)
 
-  The vacuum loads the lips (both laws): the atmosphere presses a lip's outer face toward the
+  The vacuum loads the lips: the atmosphere presses a lip's outer face toward the
   chamber, a moment ``M_p`` about the PRB pivot that steepens a free edge (``b < 0``, bounded by
   the cup axis; :func:`free_lip_angle`). An edge whose rest face is short of the surface but
   whose steepened lip reaches it stays on it -- it seals and carries the pressure share in
@@ -63,21 +53,12 @@ towards the surface) and ``u`` the lateral axis. The rigid holder carries:
   and the holder's end stop ``model.contact.holder_stop_depth`` below the surface (``k_stop``,
   frictionless), shared with the full model.
 
-The chamber (``model.reduced_lip.chamber_volume = "lip_section"``, the default since
-impact-0.7.0, :func:`_section_volume`) is defined as the full model's ANCF chamber, on the
+The chamber (``model.reduced_lip.chamber_volume = "lip_section"``, :func:`_section_volume`) is defined as the full model's ANCF chamber, on the
 pseudo-rigid lip: per side the half-section bounded by the holder face, the lip centre line (a
 quadratic Bezier from root to tip with the PRB pivot as control point) to its seal line and the
 surface, revolved by half a turn (Pappus), capped at the mouth closure, plus the trigger-cup
 interior. It holds the slab between the lips' centre line and the surface and the splayed lips
-of a pressed, tilted cup as the ANCF chamber does. Options: ``"cone"``, the truncated cone
-between the holder root plane and the surface (impact-0.4 .. 0.6), and ``"vacuum_table"``, the
-cone giving way to its own vacuum: the atmosphere bends the skirt into the chamber, so its
-volume is the cone's times the ANCF lips' ratio ``V(d, dp) / V(d, 0)`` of a sealed cup at its
-axial compression ``d`` (lip table ``volume_ratio``, e.g. 0.62 at 1 mm and 40 kPa), handed to
-the pneumatic network as a pressure-dependent volume and solved implicitly there
-(:meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`); against the full impact
-model it overshoots (minimum pressures 5-10 kPa above the full model's). Figures in
-``geometry/model.toml``.
+of a pressed, tilted cup as the ANCF chamber does. Figures in ``geometry/model.toml``.
 
 Its opening: a lip edge whose face (undeformed, or steepened by the
 vacuum) stays more than ``roughness_gap`` above the surface leaves a leak; the leak area is
@@ -103,14 +84,8 @@ from pathlib import Path
 from cupmech.model._jit import njit
 
 __all__ = ["CupConstants", "cup_constants", "CupState", "lip_normal_force", "evaluate_cup", "leak_area",
-           "PRB_GAMMA", "PRB_K_THETA", "JAM_FLOOR", "trigger_axial_stiffness", "free_lip_angle", "pack_constants",
+           "PRB_GAMMA", "PRB_K_THETA", "trigger_axial_stiffness", "free_lip_angle", "pack_constants",
            "cups_step", "suction_and_outline", "N_STATE", "N_BODY", "N_PARAM"]
-
-#: floor of the friction factor ``1 + sigma mu dtx/dty`` of a sliding PRB lip tip [1]: a tip
-#: whose path is steeper than the friction angle jams, and the real skirt then buckles rather
-#: than carrying an unbounded strut force; the floor caps the amplification at 1/JAM_FLOOR = 5
-#: (assumed; see the impact-model report for its effect)
-JAM_FLOOR = 0.2
 
 #: Howell's pseudo-rigid-body characteristic radius factor and stiffness coefficient
 #: (cantilever with a tip force, Howell 2001, "Compliant Mechanisms", Sec. 5.1).
@@ -186,7 +161,6 @@ class CupConstants:
     tab_l: tuple = ()
     tab_dp: tuple = ()
     tab_e: tuple = ()
-    tab_vr: tuple = ()
     stop_depth: float = 1.0e-3
     k_stop: float = 0.0
     c_stop: float = 0.0
@@ -194,24 +168,9 @@ class CupConstants:
     sw_omega: float = 0.0
     sw_zeta: float = 0.0
     sw_c: tuple = ()
-    tab_ba: tuple = ()
-    tab_nb: tuple = ()
     p_centre: float = 0.0
-    tab_rn: tuple = ()
-    tab_rl: tuple = ()
-    ret_stick: float = 0.0
-    se_angle: tuple = ()
-    se_dp: tuple = ()
-    se_open: tuple = ()
-    se_shape: tuple = ()
-    se_speed: tuple = ()
-    se_open_v: tuple = ()
     tab_la: tuple = ()
     tab_lr: tuple = ()
-    free_steep: bool = False
-    lb_steep: bool = False
-    pg_step: float = 0.0
-    tab_pg: tuple = ()
 
     def rest_volume(self) -> float:
         """Chamber volume of the undeformed cup closed by a flat surface at the lip plane [m^3]
@@ -265,10 +224,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         integ = L**3 / (3.0 * r0)
     K_h = math.pi * E * t * integ
     rl = model.reduced_lip
-    tab = lip_table(rl.table) if rl.law == "ancf_table" else None
-    # the share of the ANCF lips' static collapse under the vacuum the chamber follows: all of it
-    # on the cone ("vacuum_table"), chamber_collapse on the lip section
-    collapse = {"vacuum_table": 1.0, "lip_section": rl.chamber_collapse}.get(rl.chamber_volume, 0.0)
+    tab = lip_table(rl.table)
     rim_k = model.contact.airframe_stiffness
     t2 = d.t2
     v_dead = math.pi * max(d.D2 / 2.0 - t2, 0.0) ** 2 * d.l2
@@ -286,43 +242,14 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         eq1=(tr.r_h, tr.r_s, cup.k, tr.R, tr.r, tr.h_c), gap_threshold=tr.gap_threshold,
         sin_a0=math.sin(a0), cos_a0=math.cos(a0), b_max=0.5 * math.pi - a0,
         w_p=w, b_min=-a0,
-        tab_d=tab[0] if tab else (), tab_n=tab[1] if tab else (), tab_l=tab[2] if tab else (),
-        tab_dp=tab[3] if tab else (), tab_e=tab[4] if tab else (),
-        tab_vr=_collapse_rows(tab[5], collapse) if (tab and collapse > 0.0) else (),
-        vol_section=rl.chamber_volume == "lip_section",
+        tab_d=tab[0], tab_n=tab[1], tab_l=tab[2], tab_dp=tab[3], tab_e=tab[4],
+        vol_section=True,
         p_centre=rl.pressure_centre,
-        free_steep=rl.free_edge_gap == "steepened",
     )
-    if rl.law == "ancf_table" and rl.hysteresis == "ancf_return":
-        rn, rls, rs = lip_return_branch(rl.table)
-        if rn:
-            consts = replace(consts, tab_rn=rn, tab_rl=rls, ret_stick=rs)
-    if rl.law == "ancf_table" and rl.sealed_edge in ("ancf_pull", "ancf_pull_rate"):
-        sa, sd, so, sf = lip_sealed_edge(rl.table)
-        if sa:
-            consts = replace(consts, se_angle=sa, se_dp=sd, se_open=so, se_shape=sf)
-        if sa and rl.sealed_edge == "ancf_pull_rate":
-            vs, vo = lip_sealed_rate(rl.table)
-            if not vs:
-                from cupmech.errors import CupmechInputError
-
-                raise CupmechInputError(f"model.reduced_lip.sealed_edge = 'ancf_pull_rate' needs the lip table's "
-                                        f"sealed_open_speed_m_s block, which {rl.table} lacks (python -m "
-                                        "cupmech.model.lipfit --write --only sealed)")
-            consts = replace(consts, se_speed=vs, se_open_v=vo)
-    if rl.law == "ancf_table" and rl.pressure_share in ("seal_first", "seal_first_steep"):
-        la, lr = lip_seal_first_share(rl.table)
-        if la:
-            consts = replace(consts, tab_la=la, tab_lr=lr, lb_steep=rl.pressure_share == "seal_first_steep")
-    if rl.law == "ancf_table" and rl.force_by_angle == "ancf":
-        ba, nb = lip_force_by_angle(rl.table)
-        if ba:
-            consts = replace(consts, tab_ba=ba, tab_nb=nb)
-    if rl.law == "ancf_table" and rl.chamber_volume == "lip_section" and rl.chamber_pull == "ancf_growth":
-        gs, gr = lip_pull_growth(rl.table)
-        if gr:
-            consts = replace(consts, pg_step=gs, tab_pg=gr)
-    sw = lip_swing(rl.table) if (rl.swing == "ancf_mode" and rl.law == "ancf_table") else None
+    la, lr = lip_seal_first_share(rl.table)
+    if la:
+        consts = replace(consts, tab_la=la, tab_lr=lr)
+    sw = lip_swing(rl.table)
     if sw is not None:
         consts = replace(consts, sw_omega=sw[0], sw_zeta=sw[1], sw_c=sw[2])
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
@@ -341,30 +268,12 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
                    tip_offset=0.5 * t, stop_depth=model.contact.holder_stop_depth, k_stop=ratio * rim_k, c_stop=c_rim * math.sqrt(ratio))
 
 
-def _collapse_rows(rows, share: float):
-    """The lip table's chamber volume ratios ``r`` under the vacuum, ``share`` of the way:
-    ``1 - share (1 - r)``."""
-    return tuple(tuple(1.0 - share * (1.0 - x) for x in row) for row in rows)
-
-
 def lip_normal_force(c: CupConstants, depth: float) -> float:
-    """Static normal force [N] of one lip edge of an aligned cup pressed by ``depth`` [m], no vacuum.
-
-    With the ``ancf_table`` law the table value; with ``prb`` the closed form of the
-    pseudo-rigid lip for a cup whose axis is normal to the surface: the tip descends by
-    ``depth`` below its rest height.
-    """
+    """Static normal force [N] of one lip edge of an aligned cup pressed by ``depth`` [m], no
+    vacuum: the lip table's."""
     if depth <= 0.0:
         return 0.0
-    if c.tab_d:
-        return _interp(c.tab_d, c.tab_n, depth)
-    rho, a0 = c.rho, c.alpha0
-    ca = math.cos(a0) - depth / rho
-    if ca <= 0.0:
-        ca = 0.0
-    a = math.acos(ca)
-    dU = c.K_b * (a - a0) + c.K_h * (math.sin(a) - math.sin(a0)) * math.cos(a)
-    return dU / (rho * max(math.sin(a), 0.2))
+    return _interp(c.tab_d, c.tab_n, depth)
 
 
 @functools.lru_cache(maxsize=8)
@@ -388,17 +297,6 @@ def _lip_table_cached(path: str, mtime: float):
     e = tuple(float(x) for x in raw.get("reach_m", ()))
     if len(dp) != len(e) or (dp and (len(dp) < 2 or dp[0] != 0.0 or any(b <= a for a, b in zip(dp, dp[1:])))):
         raise CupmechInputError(f"{path}: reach_dp_Pa must start at 0 and increase, reach_m of the same length")
-    # optional: chamber volume under the vacuum over the volume without [1], rows reach_dp_Pa x
-    # columns depth_m
-    try:
-        vr = tuple(tuple(float(x) for x in row) for row in raw.get("volume_ratio", ()))
-    except (TypeError, ValueError):
-        raise CupmechInputError(f"{path}: volume_ratio must be a numeric array of arrays") from None
-    if vr and (len(vr) != len(dp) or any(len(row) != len(d) for row in vr) or any(x != 1.0 for x in vr[0])
-               or any(not 0.0 < x <= 1.0 for r in vr for x in r)
-               or any(b > a for r0, r1 in zip(vr, vr[1:]) for a, b in zip(r0, r1))):
-        raise CupmechInputError(f"{path}: volume_ratio needs one row of len(depth_m) values in (0, 1] per reach_dp_Pa, "
-                                "1 at 0 Pa, not increasing with the vacuum")
     # optional: the free lip's swing mode (omega [rad/s], zeta [1], static compliance [s^2] in
     # the side frame (u_s, n), row-major)
     sw = None
@@ -412,75 +310,15 @@ def _lip_table_cached(path: str, mtime: float):
             raise CupmechInputError(f"{path}: swing_omega_rad_s must be > 0, swing_zeta in [0, 1), "
                                     "swing_compliance_s2 a 2 x 2 array with a positive diagonal")
         sw = (w, z, cm)
-    # optional: the edge force over the depths at several lip angles to the surface [rad]
-    # (uniform), one row per angle, 0 at depth 0
-    ba, nb = _angle_rows(raw, path, "edge_angle_rad", "force_by_angle_N", len(d), "forces >= 0 (0 at depth 0)",
-                         zero_first=True)
-    # optional: the return branch of a released edge (deficits against the loading table over
-    # depth_m, and the release over which the branch is reached)
-    try:
-        rn = tuple(float(x) for x in raw.get("return_force_deficit_N", ()))
-        rl = tuple(float(x) for x in raw.get("return_pressure_length_deficit_m", ()))
-        rs = float(raw.get("return_stick_m", 0.0))
-    except (TypeError, ValueError):
-        raise CupmechInputError(f"{path}: return_force_deficit_N, return_pressure_length_deficit_m and "
-                                "return_stick_m must be numeric") from None
-    if rn or rl:
-        if len(rn) != len(d) or len(rl) != len(d) or any(x < 0.0 for x in rn + rl) or not rs > 0.0:
-            raise CupmechInputError(f"{path}: return_force_deficit_N and return_pressure_length_deficit_m need "
-                                    "len(depth_m) values >= 0 and return_stick_m > 0")
-    # optional: the sealed edge pulled off (opening heights per angle over the vacuum levels,
-    # force shapes per angle and vacuum over x = 0 .. 1 of the opening height, len(depth_m) points)
-    try:
-        sa = tuple(float(x) for x in raw.get("sealed_edge_angle_rad", ()))
-        sd = tuple(float(x) for x in raw.get("sealed_edge_dp_Pa", ()))
-        so = tuple(tuple(float(x) for x in row) for row in raw.get("sealed_open_height_m", ()))
-        sf = tuple(tuple(float(x) for x in row) for row in raw.get("sealed_force_shape", ()))
-    except (TypeError, ValueError):
-        raise CupmechInputError(f"{path}: the sealed_* arrays must be numeric") from None
-    if sa or sd or so or sf:
-        if (len(sa) < 2 or len(sd) < 2 or len(sa) > len(d) or len(sd) > len(d)
-                or any(b <= a for a, b in zip(sa, sa[1:])) or any(b <= a for a, b in zip(sd, sd[1:]))
-                or len(so) != len(sa) or any(len(r) != len(sd) or any(x <= 0.0 for x in r) for r in so)
-                or len(sf) != len(sa) * len(sd) or any(len(r) != len(d) or any(not 0.0 <= x <= 1.0 for x in r) for r in sf)):
-            raise CupmechInputError(f"{path}: sealed_edge_angle_rad and sealed_edge_dp_Pa need 2 .. len(depth_m) increasing "
-                                    "values, sealed_open_height_m one row of heights > 0 per angle over the vacuum levels, "
-                                    "sealed_force_shape one row of len(depth_m) values in [0, 1] per angle and vacuum")
     # optional: the seal-first pressure length by lip angle (uniform angles, one row per angle
     # over depth_m)
     la, lr = _angle_rows(raw, path, "seal_first_angle_rad", "seal_first_pressure_length_m", len(d), "lengths >= 0")
-    # optional: the ANCF chamber's growth beyond the reduced one's when a sealed, aligned cup is
-    # pulled off the surface (rows over the lifts 0, step, 2 step, ..., columns reach_dp_Pa)
-    try:
-        gs = float(raw.get("pull_growth_lift_step_m", 0.0))
-        gr = tuple(tuple(float(x) for x in row) for row in raw.get("pull_growth_m3", ()))
-    except (TypeError, ValueError):
-        raise CupmechInputError(f"{path}: pull_growth_lift_step_m and pull_growth_m3 must be numeric") from None
-    if gr and (not gs > 0.0 or len(gr) < 2 or any(len(r) != len(dp) for r in gr) or any(x != 0.0 for x in gr[0])
-               or any(not math.isfinite(x) for r in gr for x in r)):
-        raise CupmechInputError(f"{path}: pull_growth_m3 needs >= 2 rows of len(reach_dp_Pa) finite values (the first "
-                                "all 0, at lift 0) and pull_growth_lift_step_m > 0")
-    # optional: the sealed edge's opening height by the speed at which the surface recedes
-    # (lip pulls at sealed_open_speed_m_s; one row per speed and angle, speed-major, over the
-    # vacuum levels sealed_edge_dp_Pa)
-    try:
-        vs = tuple(float(x) for x in raw.get("sealed_open_speed_m_s", ()))
-        vo = tuple(tuple(float(x) for x in row) for row in raw.get("sealed_open_height_by_speed_m", ()))
-    except (TypeError, ValueError):
-        raise CupmechInputError(f"{path}: sealed_open_speed_m_s and sealed_open_height_by_speed_m must be numeric") from None
-    if vs or vo:
-        if (not sa or len(vs) < 2 or len(vs) > len(d) or vs[0] <= 0.0 or any(b <= a for a, b in zip(vs, vs[1:]))
-                or len(vo) != len(vs) * len(sa) or any(len(r) != len(sd) or any(not x > 0.0 for x in r) for r in vo)):
-            raise CupmechInputError(f"{path}: sealed_open_speed_m_s needs 2 .. len(depth_m) increasing speeds > 0 and "
-                                    "sealed_open_height_by_speed_m one row of heights > 0 over sealed_edge_dp_Pa per speed "
-                                    "and sealed_edge_angle_rad (speed-major)")
-    return d, n, ell, dp, e, vr, sw, (ba, nb), (rn, rl, rs), (sa, sd, so, sf), (la, lr), (gs, gr), (vs, vo)
+    return d, n, ell, dp, e, sw, (la, lr)
 
 
-def _angle_rows(raw, path, angle_key: str, rows_key: str, n: int, what: str, zero_first: bool = False):
+def _angle_rows(raw, path, angle_key: str, rows_key: str, n: int, what: str):
     """``(angles, rows)`` of an optional lip-table block: >= 2 increasing, evenly spaced angles
-    [rad] and one row of ``n`` values >= 0 per angle (with ``zero_first`` 0 at depth 0); both
-    empty when the table has neither."""
+    [rad] and one row of ``n`` values >= 0 per angle; both empty when the table has neither."""
     from cupmech.errors import CupmechInputError
 
     try:
@@ -491,68 +329,32 @@ def _angle_rows(raw, path, angle_key: str, rows_key: str, n: int, what: str, zer
     if ang or rows:
         steps = [b - a for a, b in zip(ang, ang[1:])]
         if (len(ang) < 2 or len(rows) != len(ang) or any(len(r) != n or any(x < 0.0 for x in r) for r in rows)
-                or any(x <= 0.0 or abs(x - steps[0]) > 1e-4 * steps[0] for x in steps)
-                or (zero_first and any(r[0] != 0.0 for r in rows))):
+                or any(x <= 0.0 or abs(x - steps[0]) > 1e-4 * steps[0] for x in steps)):
             raise CupmechInputError(f"{path}: {angle_key} needs >= 2 increasing, evenly spaced angles and "
                                     f"{rows_key} one row of len(depth_m) {what} per angle")
     return ang, rows
-
-
-def lip_force_by_angle(name: str = "reduced_lip_table.toml"):
-    """``(angles [rad], forces [N] (one tuple per angle, over the depths))`` of the reduced lip
-    table (both empty when it has none): the ANCF lip edge's static force by the angle at which
-    its lip meets the surface (:func:`cupmech.model.lipfit.full_edge_response`)."""
-    return _lip_table_file(name)[7]
-
-
-def lip_return_branch(name: str = "reduced_lip_table.toml"):
-    """``(force deficit [N], pressure length deficit [m], stick release [m])`` of the reduced lip
-    table's return branch (the deficits over the table's depths; empty tuples and 0 when the
-    table has none): :func:`cupmech.model.lipfit.return_branch_from_full`."""
-    return _lip_table_file(name)[8]
-
-
-def lip_sealed_edge(name: str = "reduced_lip_table.toml"):
-    """``(angles [rad], vacuum levels [Pa], opening heights [m] (rows per angle), force shapes
-    [1] (rows per angle and vacuum))`` of the reduced lip table's sealed-edge law (all empty
-    when the table has none): :func:`cupmech.model.lipfit.sealed_edge_from_full`."""
-    return _lip_table_file(name)[9]
-
-
-def lip_sealed_rate(name: str = "reduced_lip_table.toml"):
-    """``(speeds [m/s], opening heights [m] (rows per speed and angle, speed-major, over the
-    sealed-edge vacuum levels))`` of the reduced lip table's rate-dependent sealed-edge opening
-    (both empty when the table has none): :func:`cupmech.model.lipfit.sealed_open_by_speed`."""
-    return _lip_table_file(name)[12]
 
 
 def lip_seal_first_share(name: str = "reduced_lip_table.toml"):
     """``(angles [rad], pressure lengths [m] (one tuple per angle, over the depths))`` of the
     reduced lip table's seal-first vacuum share (both empty when it has none):
     :func:`cupmech.model.lipfit.seal_first_pressure_length`."""
-    return _lip_table_file(name)[10]
-
-
-def lip_pull_growth(name: str = "reduced_lip_table.toml"):
-    """``(lift step [m], rows [m^3])`` of the reduced lip table's pull growth (empty rows when
-    the table has none): :func:`cupmech.model.lipfit.pull_growth_from_full`."""
-    return _lip_table_file(name)[11]
+    return _lip_table_file(name)[6]
 
 
 def lip_swing(name: str = "reduced_lip_table.toml"):
     """``(omega [rad/s], zeta [1], compliance [s^2] (uu, un, nu, nn))`` of the free lip's swing
     mode from the reduced lip table (fitted to the ANCF lip by ``python -m cupmech.model.lipfit
     --write``, :func:`cupmech.model.lipfit.swing_from_full`), or ``None`` when the table has none."""
-    return _lip_table_file(name)[6]
+    return _lip_table_file(name)[5]
 
 
 def lip_table(name: str = "reduced_lip_table.toml"):
-    """``(depth [m], force [N], pressure length [m], vacuum [Pa], free reach [m], volume ratio
-    [1])`` tuples of the reduced lip's edge law (the last three empty when the file has no
-    reach table; the volume ratio is one tuple per vacuum level, over the depths): the
+    """``(depth [m], force [N], pressure length [m], vacuum [Pa], free reach [m])`` tuples of
+    the reduced lip's edge law (the last two empty when the file has no reach table): the
     ANCF lip's static characteristic, a model parameter fitted to the full model (file in
     ``data/`` unless ``name`` is a path, written by ``python -m cupmech.model.lipfit --write``)."""
-    return _lip_table_file(name)[:6]
+    return _lip_table_file(name)[:5]
 
 
 def _lip_table_file(name: str):
@@ -593,18 +395,11 @@ _C_R_TIP, _C_R0, _C_H_L, _C_ALPHA0, _C_L, _C_RHO, _C_K_B, _C_K_H = 0, 1, 2, 3, 4
 _C_SIN_A0, _C_COS_A0, _C_B_MIN, _C_B_MAX, _C_TIP_OFF, _C_RECESS, _C_T_LIP, _C_V_DEAD = 8, 9, 10, 11, 12, 13, 14, 15
 _C_W_P, _C_C_LIP, _C_K_RIM, _C_C_RIM, _C_K_STOP, _C_C_STOP, _C_STOP_D = 16, 17, 18, 19, 20, 21, 22
 _C_K_TRIG, _C_C_TRIG, _C_EQ_RH, _C_EQ_RS, _C_EQ_K, _C_EQ_R_, _C_EQ_r, _C_EQ_HC = 23, 24, 25, 26, 27, 28, 29, 30
-_C_MOUTH, _C_HAS_TD, _C_HAS_TDP, _C_HAS_TDV, _C_VOL_SECTION = 31, 32, 33, 34, 35
-_C_SW_W, _C_SW_Z, _C_SW_UU, _C_SW_UN, _C_SW_NU, _C_SW_NN = 36, 37, 38, 39, 40, 41
-_C_NB, _C_B0, _C_DB = 42, 43, 44
-_C_P_CENTRE = 45
-_C_RET_ROW, _C_RET_STICK = 46, 47
-_C_SE_ROW, _C_SE_NA, _C_SE_ND, _C_SE_HMAX = 48, 49, 50, 51
-_C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 52, 53, 54, 55
-_C_FREE_STEEP = 56
-_C_LB_STEEP = 57
-_C_PG_ROW, _C_PG_N, _C_PG_DL = 58, 59, 60
-_C_SE_VROW, _C_SE_NV = 61, 62
-_N_C = 63
+_C_MOUTH, _C_HAS_TDP, _C_VOL_SECTION = 31, 32, 33
+_C_SW_W, _C_SW_Z, _C_SW_UU, _C_SW_UN, _C_SW_NU, _C_SW_NN = 34, 35, 36, 37, 38, 39
+_C_P_CENTRE = 40
+_C_LB_ROW, _C_LB_N, _C_LB_B0, _C_LB_DB = 41, 42, 43, 44
+_N_C = 45
 
 #: indices of a cup's state row (float64; flags are 0.0 / 1.0): friction anchors and flags of
 #: the two lip tips, the trigger tip and the two holder rims; chamber volume; edge gaps; edge
@@ -618,27 +413,22 @@ S_TIPX0, S_TIPX1, S_DP, S_FN_EDGE0, S_FN_EDGE1 = 20, 21, 22, 23, 24
 S_EXT, S_EXT_GAP0, S_EXT_GAP1, S_EXT_VOLUME, S_EXT_FN, S_CX, S_CY = 25, 26, 27, 28, 29, 30, 31
 S_DEPTH = 32
 S_SW_V, S_SW_INIT, S_SW_E0, S_SW_E1 = 33, 36, 37, 41
-#: per edge: the return-branch share z in [0, 1] (0: pressed, the loading table; 1: released,
-#: the return branch), the rest face's penetration at the last evaluation and whether the edge
-#: was on the surface then
-S_RET_Z0, S_RET_Z1, S_RET_D0, S_RET_D1, S_RET_ON0, S_RET_ON1 = 45, 46, 47, 48, 49, 50
 #: per edge: where its normal force acts along the surface [m] (the edge, or inside it by the
 #: vacuum share's inset)
-S_XA0, S_XA1 = 51, 52
+S_XA0, S_XA1 = 45, 46
 #: the full model's ANCF lips, per side (+, -): normal force [N], and the contact resultant's
 #: x-force [N] and moment about the surface frame's origin [N m] (read-outs for the history)
-S_EXT_FN0, S_EXT_FX0, S_EXT_M0, S_EXT_FN1, S_EXT_FX1, S_EXT_M1 = 53, 54, 55, 56, 57, 58
-N_STATE = 59
+S_EXT_FN0, S_EXT_FX0, S_EXT_M0, S_EXT_FN1, S_EXT_FX1, S_EXT_M1 = 47, 48, 49, 50, 51, 52
+N_STATE = 53
 
 
 def pack_constants(c: CupConstants):
     """``(cst, tab_d, tab_p)``: the constants of ``c`` as the kernels' float64 arrays.
 
-    ``tab_d`` is ``(3, n)``: depth [m], force [N], pressure length [m] (with the force by lip
-    angle ``(3 + n_b, n)``: row ``3 + i`` the force at the angle ``tab_ba[i]``); ``tab_p`` is ``(2, m)``:
-    vacuum [Pa], free reach [m], and with the chamber's vacuum volume table ``(2 + n, m)``: row
-    ``2 + k`` the volume ratio [1] at ``depth[k]`` over the vacuum levels (``n``/``m`` = 0
-    without the tables; at least one column is kept so that the arrays are never empty)."""
+    ``tab_d`` is ``(3, n)``: depth [m], force [N], pressure length [m] (with the seal-first
+    table ``(3 + n_b, n)``: row ``3 + i`` the pressure length at the angle ``tab_la[i]``);
+    ``tab_p`` is ``(2, m)``: vacuum [Pa], free reach [m] (``m`` = 0 without the reach table; at
+    least one column is kept so that the arrays are never empty)."""
     import numpy as np
 
     r_h, r_s, k, R, r, h_c = c.eq1
@@ -651,60 +441,20 @@ def pack_constants(c: CupConstants):
     v[_C_K_TRIG], v[_C_C_TRIG] = c.k_trigger, c.c_trigger
     v[_C_EQ_RH], v[_C_EQ_RS], v[_C_EQ_K], v[_C_EQ_R_], v[_C_EQ_r], v[_C_EQ_HC] = r_h, r_s, k, R, r, h_c
     v[_C_MOUTH] = c.mouth_area
-    v[_C_HAS_TD] = 1.0 if c.tab_d else 0.0
     v[_C_HAS_TDP] = 1.0 if c.tab_dp else 0.0
-    v[_C_HAS_TDV] = 1.0 if c.tab_vr else 0.0
     v[_C_VOL_SECTION] = 1.0 if c.vol_section else 0.0
     v[_C_P_CENTRE] = c.p_centre
-    v[_C_FREE_STEEP] = 1.0 if c.free_steep else 0.0
-    v[_C_LB_STEEP] = 1.0 if c.lb_steep else 0.0
     if c.sw_c:
         v[_C_SW_W], v[_C_SW_Z] = c.sw_omega, c.sw_zeta
         v[_C_SW_UU], v[_C_SW_UN], v[_C_SW_NU], v[_C_SW_NN] = c.sw_c
-    td = np.array([c.tab_d, c.tab_n, c.tab_l], dtype=np.float64) if c.tab_d else np.zeros((3, 1))
-    if c.tab_nb:
-        # rows 3.. of tab_d: the edge force [N] over the depths at the lip angles b0 + i db
-        v[_C_NB], v[_C_B0] = float(len(c.tab_ba)), c.tab_ba[0]
-        v[_C_DB] = (c.tab_ba[-1] - c.tab_ba[0]) / (len(c.tab_ba) - 1)
-        td = np.vstack([td, np.array(c.tab_nb, dtype=np.float64)])
-    if c.tab_rn:
-        # two more rows of tab_d: the return branch's force and pressure length deficits
-        v[_C_RET_ROW], v[_C_RET_STICK] = float(td.shape[0]), c.ret_stick
-        td = np.vstack([td, np.array([c.tab_rn, c.tab_rl], dtype=np.float64)])
+    td = np.array([c.tab_d, c.tab_n, c.tab_l], dtype=np.float64)
     if c.tab_la:
         # rows of tab_d from _C_LB_ROW: the pressure length [m] over the depths at the lip
         # angles b0 + i db
         v[_C_LB_ROW], v[_C_LB_N], v[_C_LB_B0] = float(td.shape[0]), float(len(c.tab_la)), c.tab_la[0]
         v[_C_LB_DB] = (c.tab_la[-1] - c.tab_la[0]) / (len(c.tab_la) - 1)
         td = np.vstack([td, np.array(c.tab_lr, dtype=np.float64)])
-    if c.se_angle:
-        # rows of tab_d from _C_SE_ROW: the angles, the vacuum levels (padded), the opening
-        # heights per angle (over the vacuum levels, padded), the force shapes per angle and vacuum
-        n = td.shape[1]
-        na, nd = len(c.se_angle), len(c.se_dp)
-
-        def pad(xs):
-            return list(xs) + [xs[-1]] * (n - len(xs))
-
-        rows = [pad(c.se_angle), pad(c.se_dp)] + [pad(r) for r in c.se_open] + [list(r) for r in c.se_shape]
-        v[_C_SE_ROW], v[_C_SE_NA], v[_C_SE_ND] = float(td.shape[0]), float(na), float(nd)
-        v[_C_SE_HMAX] = max(max(r) for r in c.se_open)
-        td = np.vstack([td, np.array(rows, dtype=np.float64)])
-        if c.se_speed:
-            # rows of tab_d from _C_SE_VROW: the speeds (padded), then the opening heights per
-            # speed and angle (speed-major, over the vacuum levels, padded)
-            v[_C_SE_VROW], v[_C_SE_NV] = float(td.shape[0]), float(len(c.se_speed))
-            v[_C_SE_HMAX] = max(v[_C_SE_HMAX], max(max(r) for r in c.se_open_v))
-            td = np.vstack([td, np.array([pad(c.se_speed)] + [pad(r) for r in c.se_open_v], dtype=np.float64)])
     tp = np.array([c.tab_dp, c.tab_e], dtype=np.float64) if c.tab_dp else np.zeros((2, 1))
-    if c.tab_vr:
-        # rows 2.. of tab_p: the chamber volume ratio at depth_m[k] over the vacuum levels
-        tp = np.vstack([tp, np.array(c.tab_vr, dtype=np.float64).T])
-    if c.tab_pg and c.tab_dp:
-        # rows of tab_p from _C_PG_ROW: the pulled chamber's extra growth [m^3] at the lifts
-        # 0, step, 2 step, ... over the vacuum levels
-        v[_C_PG_ROW], v[_C_PG_N], v[_C_PG_DL] = float(tp.shape[0]), float(len(c.tab_pg)), c.pg_step
-        tp = np.vstack([tp, np.array(c.tab_pg, dtype=np.float64)])
     return np.array(v, dtype=np.float64), td, tp
 
 
@@ -844,29 +594,6 @@ def _section_volume(cst, Cx, Cy, nx, ny, b0, b1):
 
 
 @njit
-def _pull_growth(cst, tab_p, lift, dp):
-    """Extra chamber growth [m^3] of one lip side (half the table's, which is both sides') whose
-    sealed edge's rest face stands ``lift`` [m] above the surface under the vacuum ``dp`` [Pa]:
-    bilinear in the lip table's pull growth (lifts 0, step, ...; the vacuum levels), held at
-    the last lift and the largest vacuum."""
-    n = int(cst[_C_PG_N])
-    if n < 2 or lift <= 0.0 or dp <= 0.0:
-        return 0.0
-    row = int(cst[_C_PG_ROW])
-    x = lift / cst[_C_PG_DL]
-    if x >= n - 1:
-        x = n - 1.0 - 1e-12
-    i = int(x)
-    w = x - i
-    # the vacuum levels' bracket, shared by both lift rows
-    j, f = _bracket(tab_p[0], tab_p.shape[1], dp)
-    r0, r1 = tab_p[row + i], tab_p[row + i + 1]
-    g0 = r0[j] + (r0[j + 1] - r0[j]) * f
-    g1 = r1[j] + (r1[j + 1] - r1[j]) * f
-    return 0.5 * (g0 + (g1 - g0) * w)
-
-
-@njit
 def _trigger_gap(cst, force):
     d = force * (cst[_C_EQ_R_] - cst[_C_EQ_r]) * cst[_C_EQ_HC] / cst[_C_EQ_K] - (cst[_C_EQ_RH] - cst[_C_EQ_RS])
     return d if d > 0.0 else 0.0
@@ -991,144 +718,32 @@ class CupState:
 @njit
 def _release_contacts(s):
     s[S_LIP_ON0] = s[S_LIP_ON1] = s[S_TRIG_ON] = s[S_RIM_ON0] = s[S_RIM_ON1] = 0.0
-    s[S_RET_ON0] = s[S_RET_ON1] = 0.0
-
-
-@njit
-def _return_share(cst, s, k, pen_d):
-    """The return-branch share ``z`` of lip edge ``k`` after its rest face moved to the
-    penetration ``pen_d`` [m] (< 0: short of the surface, a vacuum-steepened edge): released,
-    ``z -> 1`` as ``1 - exp(-u / u_s)`` over the release ``u``; pressed again, ``z -> 0`` the
-    same way (the stick-slip transition of the ANCF lip's tip, lip table ``return_stick_m``);
-    0 on first contact and without a return branch in the table. Records the edge as on the
-    surface at ``pen_d`` (for the next evaluation's increment and :func:`_sealed_open`'s
-    users)."""
-    iz = S_RET_Z0 + k
-    if cst[_C_RET_ROW] == 0.0:
-        s[iz] = 0.0
-    elif s[S_RET_ON0 + k] != 0.0:
-        dd = pen_d - s[S_RET_D0 + k]
-        us = cst[_C_RET_STICK]
-        if dd < 0.0:
-            s[iz] += (1.0 - s[iz]) * (1.0 - math.exp(dd / us))
-        elif dd > 0.0:
-            s[iz] -= s[iz] * (1.0 - math.exp(-dd / us))
-    else:
-        s[iz] = 0.0
-    s[S_RET_D0 + k] = pen_d
-    s[S_RET_ON0 + k] = 1.0
-    return s[iz]
 
 
 @njit
 def _pressure_length(cst, tab_d, ey, d):
     """Pressure length [m] of a lip edge at the penetration ``d`` [m] of its rest face whose lip
-    meets the surface at ``beta = asin(-ey)``: with the seal-first table its rows by angle
-    (:func:`_by_angle`), or with ``seal_first_steep`` the aligned length scaled by their ratio
-    to the aligned angle's row for a lip steeper than the aligned cup's; else the aligned cup's
-    ``pressure_length_m``."""
+    meets the surface at ``beta = asin(-ey)``: the aligned cup's ``pressure_length_m``, for a lip
+    steeper than the aligned cup's scaled by the seal-first table's ratio (its rows by angle,
+    :func:`_by_angle`) to the aligned angle's row; unscaled without the seal-first table."""
     nb = int(cst[_C_LB_N])
+    la = _interp(tab_d[0], tab_d[2], d)
     if nb == 0:
-        return _interp(tab_d[0], tab_d[2], d)
-    if cst[_C_LB_STEEP] != 0.0:
-        # "seal_first_steep": the aligned length, scaled for a lip steeper than the aligned
-        # cup's by the seal-first table's ratio to its value at the aligned angle
-        la = _interp(tab_d[0], tab_d[2], d)
-        ey_a = -cst[_C_COS_A0]
-        if ey >= ey_a:
-            return la
-        ref = _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey_a, d)
-        if ref <= 0.0:
-            return la
-        return la * _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey, d) / ref
-    return _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey, d)
-
-
-@njit
-def _bracket(row, n, x):
-    """``(i, f)``: ``x`` between ``row[i]`` and ``row[i + 1]`` of the increasing ``row[:n]``,
-    ``f`` in [0, 1] (clamped at the ends)."""
-    if x <= row[0]:
-        return 0, 0.0
-    if x >= row[n - 1]:
-        return n - 2, 1.0
-    i = 0
-    while i < n - 2 and x > row[i + 1]:
-        i += 1
-    return i, (x - row[i]) / (row[i + 1] - row[i])
-
-
-@njit
-def _angle_dp_cell(tab_d, r, ia, fa, idp, fd):
-    """Bilinear value of the rows ``r + ia``, ``r + ia + 1`` (one per angle, over the vacuum
-    levels) of ``tab_d`` at the angle fraction ``fa`` and the vacuum cell ``(idp, fd)``."""
-    h0 = (1.0 - fd) * tab_d[r + ia, idp] + fd * tab_d[r + ia, idp + 1]
-    h1 = (1.0 - fd) * tab_d[r + ia + 1, idp] + fd * tab_d[r + ia + 1, idp + 1]
-    return (1.0 - fa) * h0 + fa * h1
-
-
-@njit
-def _sealed_open(cst, tab_d, tab_p, beta, dp, speed):
-    """Height [m] of a sealed lip edge's rest face above the surface at which it lets go, for
-    the lip angle ``beta`` [rad] to the surface and the vacuum ``dp`` [Pa] (lip table
-    ``sealed_open_height_m``, bilinear, clamped in the angle and the vacuum; below the first
-    vacuum level scaled with the free reach ``reach_m``, which vanishes without vacuum), and
-    the table cell ``(ia, fa, idp, fd)`` it sits in (for :func:`_sealed_shape`). With the
-    rate table (``model.reduced_lip.sealed_edge = "ancf_pull_rate"``) the height is that of the
-    ANCF edge pulled off at the speed ``speed`` [m/s] at which the rest face rises (lip table
-    ``sealed_open_height_by_speed_m``, linear in the speed, clamped to its speeds)."""
-    r0 = int(cst[_C_SE_ROW])
-    na, nd = int(cst[_C_SE_NA]), int(cst[_C_SE_ND])
-    ia, fa = _bracket(tab_d[r0], na, beta)
-    idp, fd = _bracket(tab_d[r0 + 1], nd, dp)
-    nv = int(cst[_C_SE_NV])
-    if nv > 0:
-        rv = int(cst[_C_SE_VROW])
-        iv, fv = _bracket(tab_d[rv], nv, speed)
-        h = ((1.0 - fv) * _angle_dp_cell(tab_d, rv + 1 + iv * na, ia, fa, idp, fd)
-             + fv * _angle_dp_cell(tab_d, rv + 1 + (iv + 1) * na, ia, fa, idp, fd))
-    else:
-        h = _angle_dp_cell(tab_d, r0 + 2, ia, fa, idp, fd)
-    d0 = tab_d[r0 + 1, 0]
-    if dp < d0:
-        if cst[_C_HAS_TDP] != 0.0:
-            e0 = _interp(tab_p[0], tab_p[1], d0)
-            h *= _interp(tab_p[0], tab_p[1], dp) / e0 if e0 > 0.0 else dp / d0
-        else:
-            h *= dp / d0
-    return h, ia, fa, idp, fd
-
-
-@njit
-def _sealed_shape(cst, tab_d, ia, fa, idp, fd, x):
-    """Force of a sealed lip edge whose rest face stands at the fraction ``x`` of its opening
-    height, over its force at the surface [1] (lip table ``sealed_force_shape``, bilinear in
-    angle and vacuum over the cell ``(ia, fa, idp, fd)`` of :func:`_sealed_open`, linear in
-    ``x``, clamped)."""
-    if x <= 0.0:
-        return 1.0
-    na, nd = int(cst[_C_SE_NA]), int(cst[_C_SE_ND])
-    n = tab_d.shape[1]
-    u = x * (n - 1)
-    j = int(u)
-    if j >= n - 1:
-        j, fu = n - 2, 1.0
-    else:
-        fu = u - j
-    base = int(cst[_C_SE_ROW]) + 2 + na
-    out = 0.0
-    for a, wa in ((ia, 1.0 - fa), (ia + 1, fa)):
-        for b, wb in ((idp, 1.0 - fd), (idp + 1, fd)):
-            r = base + a * nd + b
-            out += wa * wb * ((1.0 - fu) * tab_d[r, j] + fu * tab_d[r, j + 1])
-    return out
+        return la
+    ey_a = -cst[_C_COS_A0]
+    if ey >= ey_a:
+        return la
+    ref = _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey_a, d)
+    if ref <= 0.0:
+        return la
+    return la * _by_angle(tab_d, int(cst[_C_LB_ROW]), nb, cst[_C_LB_B0], cst[_C_LB_DB], ey, d) / ref
 
 
 @njit
 def _free_angle(cst, tab_d, tab_p, dp):
     """``(b_free, m_p)``: the free equilibrium angle [rad] (<= 0, steepened) of a lip edge under
-    the chamber vacuum ``dp`` [Pa] and the pressure moment [N m] of the PRB law (0 with the
-    ANCF reach table)."""
+    the chamber vacuum ``dp`` [Pa] and the pressure moment [N m] about the PRB pivot (0 with
+    the ANCF reach table)."""
     if dp <= 0.0:
         return 0.0, 0.0
     rho, a0, b_min = cst[_C_RHO], cst[_C_ALPHA0], cst[_C_B_MIN]
@@ -1141,9 +756,9 @@ def _free_angle(cst, tab_d, tab_p, dp):
         if b_free < b_min:
             b_free = b_min
         return b_free, 0.0
-    # pressure moment about the PRB pivot; with an ANCF table (no reach table), the one whose
-    # tip share at rest is the table's dp w l(0)
-    m_p = dp * cst[_C_W_P] * (tab_d[2, 0] * rho * cst[_C_SIN_A0] if cst[_C_HAS_TD] != 0.0 else 0.5 * rho * rho)
+    # without a reach table: the pressure moment about the PRB pivot whose tip share at rest is
+    # the table's dp w l(0)
+    m_p = dp * cst[_C_W_P] * (tab_d[2, 0] * rho * cst[_C_SIN_A0])
     return _free_lip_angle(cst, m_p), m_p
 
 
@@ -1160,18 +775,6 @@ def _by_angle(tab_d, r0, nb, b0, db, ey, d):
     i = int(x)
     f = x - i
     return (1.0 - f) * _interp(tab_d[0], tab_d[r0 + i], d) + f * _interp(tab_d[0], tab_d[r0 + i + 1], d)
-
-
-@njit
-def _edge_force(cst, tab_d, ey, d):
-    """Static force [N] of a lip edge pressed by ``d`` [m] (rest face past the surface) whose
-    lip's rest direction has the height component ``ey`` (< 0: towards the surface), i.e. meets
-    the surface at the angle ``beta = asin(-ey)`` (35 deg for an aligned cup): the ANCF table at
-    that angle (:func:`_by_angle`); the aligned cup's row without the angle table."""
-    nb = int(cst[_C_NB])
-    if nb == 0:
-        return _interp(tab_d[0], tab_d[1], d)
-    return _by_angle(tab_d, 3, nb, cst[_C_B0], cst[_C_DB], ey, d)
 
 
 @njit
@@ -1279,10 +882,9 @@ def _steep_face_height(cst, Cy, nx, ny, k, b):
 @njit
 def _free_face_height(cst, Cy, nx, ny, k, b_free, h_rest):
     """Leak height [m] of a free lip edge ``k`` whose rest face stands ``h_rest`` above the
-    surface: with ``model.reduced_lip.free_edge_gap = "steepened"`` and a vacuum-steepened lip
-    (``b_free < 0``) its steepened face's (:func:`_steep_face_height`, as the ANCF lip's lowest
-    point), else ``h_rest``."""
-    if cst[_C_FREE_STEEP] != 0.0 and b_free < 0.0:
+    surface: with a vacuum-steepened lip (``b_free < 0``) its steepened face's
+    (:func:`_steep_face_height`, as the ANCF lip's lowest point), else ``h_rest``."""
+    if b_free < 0.0:
         return _steep_face_height(cst, Cy, nx, ny, k, b_free)
     return h_rest
 
@@ -1313,7 +915,6 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     """The kernel of :func:`evaluate_cup` on the packed constants and the state row ``s``."""
     ux, uy = -ny, nx
     R_tip, r0, h_l = cst[_C_R_TIP], cst[_C_R0], cst[_C_H_L]
-    has_td = cst[_C_HAS_TD] != 0.0
     # rest heights of the two lip tips, the rims and the trigger tip
     dtip = R_tip * uy
     # heights of the lips' outer faces at the edge (half a wall below the centre line)
@@ -1343,16 +944,10 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     # vacuum-loaded lips: free equilibrium angle b_free <= 0 (steepened) and the largest
     # distance its tip moves from the rest position, the chord 2 rho sin(|b_free| / 2)
     dp = s[S_DP] if with_lips else 0.0
-    b_free, m_p = _free_angle(cst, tab_d, tab_p, dp)
+    b_free, _ = _free_angle(cst, tab_d, tab_p, dp)
     reach_p = 2.0 * rho * math.sin(-0.5 * b_free) if dp > 0.0 else 0.0
     vol_section = with_lips and cst[_C_VOL_SECTION] != 0.0
-    # a sealed edge short of the surface may stay on it up to its opening height (lip table
-    # sealed_*), beyond the free reach
-    se_on = with_lips and cst[_C_SE_ROW] != 0.0 and dp > 0.0
-    reach_top = reach_p
-    if se_on and (s[S_RET_ON0] != 0.0 or s[S_RET_ON1] != 0.0) and cst[_C_SE_HMAX] > reach_top:
-        reach_top = cst[_C_SE_HMAX]
-    if t0p >= reach_top and t0m >= reach_top and qy >= 0.0 and rbase - abs(drim) >= tl:
+    if t0p >= reach_p and t0m >= reach_p and qy >= 0.0 and rbase - abs(drim) >= tl:
         # fast path: nothing touches
         if vol_section:
             s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_free, b_free)
@@ -1376,12 +971,10 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
         ry = rbase + sg * drim
         t0y = t0p if k == 0 else t0m
         ia = S_LIP_A0 + 2 * k
-        prev_on = s[S_RET_ON0 + k] != 0.0
         if not with_lips:
             pass
-        elif t0y >= reach_p and not (se_on and prev_on and t0y < cst[_C_SE_HMAX]):
+        elif t0y >= reach_p:
             s[ia + 1] = 0.0
-            s[S_RET_ON0 + k] = 0.0
             _free_edge(s, k, _free_face_height(cst, Cy, nx, ny, k, b_free, t0y), sg * uy, ny, rough)
         else:
             rx = Cx + r0 * usx - h_l * nx
@@ -1393,23 +986,9 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             if b_free < 0.0:
                 # free, vacuum-loaded edge: steepened to b_free
                 ty_free = py + rho * (ey * math.cos(b_free) + fy * math.sin(b_free))
-            h_o, ia_s, fa_s, id_s, fd_s = 0.0, 0, 0.0, 0, 0.0
-            if se_on and t0y > 0.0:
-                # a sealed edge short of the surface stays on it up to its opening height; a
-                # free one touches where its steepened lip reaches, within that height
-                # the speed at which the edge's rest face rises (the rate table's pull speed)
-                v_up = bvy + bom * (Cx + sg * R_tip * ux - bx)
-                h_o, ia_s, fa_s, id_s, fd_s = _sealed_open(cst, tab_d, tab_p, math.asin(min(max(-ey, -1.0), 1.0)), dp,
-                                                           v_up)
-                if t0y >= h_o or (not prev_on and ty_free >= 0.0):
-                    s[ia + 1] = 0.0
-                    s[S_RET_ON0 + k] = 0.0
-                    _free_edge(s, k, t0y - h_o if t0y >= h_o else ty_free, sg * uy, ny, rough)
-                    continue
-            elif b_free < 0.0 and ty_free >= 0.0:
+            if b_free < 0.0 and ty_free >= 0.0:
                 # out of reach -> a leak gap
                 s[ia + 1] = 0.0
-                s[S_RET_ON0 + k] = 0.0
                 _free_edge(s, k, ty_free, sg * uy, ny, rough)
                 continue
             _swing_reset(s, k)
@@ -1445,82 +1024,36 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
             cb, sb = math.cos(b), math.sin(b)
             fx = ca0 * usx - sa0 * nx
             tx = px + rho * (ex * cb + fx * sb)
-            ty = py + rho * (ey * cb + fy * sb)
-            # tip path d(tip)/db; flattening lifts the tip (dty > 0) and moves it outwards
-            dty = rho * (fy * cb - ey * sb)
-            dtx = rho * (fx * cb - ex * sb)
-            den = dty if dty > 0.0 else -dty
-            if den < 0.2 * rho:
-                den = 0.2 * rho
             t0x = Cx + sg * R_tip * ux
             vty = bvy + bom * (t0x - bx)
             inset = 0.0
-            if has_td:
-                # force magnitude from the ANCF lip's static characteristic at the rest face's
-                # penetration; a steepened (vacuum-pulled) edge short of the surface carries
-                # the pressure share in proportion to how far it reaches past it
-                pen_d = -t0y
-                # a released edge is on (or on its way to) the return branch: the loading
-                # table less z times the branch's deficits (lip table return_*)
-                z = _return_share(cst, s, k, pen_d)
-                rr = int(cst[_C_RET_ROW])
-                if pen_d >= 0.0:
-                    l_p = _pressure_length(cst, tab_d, ey, pen_d)
-                    n_el = _edge_force(cst, tab_d, ey, pen_d)
-                    if z > 0.0:
-                        l_p -= z * max(_interp(tab_d[0], tab_d[rr + 1], pen_d), 0.0)
-                        n_el -= z * max(_interp(tab_d[0], tab_d[rr], pen_d), 0.0)
-                        if l_p < 0.0:
-                            l_p = 0.0
-                        if n_el < 0.0:
-                            n_el = 0.0
-                    n_p = dp * w_p * l_p
-                    n0 = n_el + n_p
-                else:
-                    l_p = _pressure_length(cst, tab_d, ey, 0.0)
-                    if z > 0.0:
-                        l_p -= z * tab_d[rr + 1, 0]
-                        if l_p < 0.0:
-                            l_p = 0.0
-                    if h_o > 0.0:
-                        # the ANCF edge pulled off: its force over the height (lip table)
-                        n_p = dp * w_p * l_p * _sealed_shape(cst, tab_d, ia_s, fa_s, id_s, fd_s, t0y / h_o)
-                    else:
-                        ext = t0y - ty_free if b_free < 0.0 else 0.0
-                        n_p = dp * w_p * l_p * (1.0 - t0y / ext) if ext > 0.0 else 0.0
-                    n0 = n_p
-                # the vacuum share acts on the lip's outer face along the pressure length l_p
-                # from the edge inwards: its resultant sits p_centre * l_p inside the edge
-                if n_p > 0.0 and n0 > 0.0:
-                    inset = cst[_C_P_CENTRE] * l_p * (n_p / n0)
-                n0 -= cst[_C_C_LIP] * vty
-                # (the ANCF table already holds the friction of a spreading lip: no coupling;
-                # the ANCF lip has no flattening stop: it bends past the holder face with the
-                # table's force until the holder rim meets it)
-                kc = 0.0
-                pen = 0.0
+            # force magnitude from the ANCF lip's static characteristic at the rest face's
+            # penetration; a steepened (vacuum-pulled) edge short of the surface carries the
+            # pressure share in proportion to how far it reaches past it
+            pen_d = -t0y
+            if pen_d >= 0.0:
+                l_p = _pressure_length(cst, tab_d, ey, pen_d)
+                n_el = _interp(tab_d[0], tab_d[1], pen_d)
+                n_p = dp * w_p * l_p
+                n0 = n_el + n_p
             else:
-                # virtual work of the massless PRB lip: N dty + F_t dtx = U'(b), so the tip
-                # friction enters the normal force through kc = dtx/dty (none on the stop
-                # b_max, where the holder face carries the lip); spring moment plus the
-                # pressure's (which steepens the lip: the tip carries it)
-                sa = sa0 * cb + ca0 * sb
-                ca = ca0 * cb - sa0 * sb
-                dU = cst[_C_K_B] * b + cst[_C_K_H] * (sa - sa0) * ca + m_p
-                n0 = dU / den - cst[_C_C_LIP] * vty
-                kc = dtx / den if (b < b_max and dty > 0.0) else 0.0
-                # lip flattened beyond reach (only on the stop b_max: below it the tip lies on
-                # the surface, ty = 0 up to round-off): the holder squeezes the flat lip onto
-                # the surface, the same silicone pad contact as the holder rim
-                pen = k_rim * (-ty) - c_rim * vty if (b >= b_max and ty < 0.0) else 0.0
-                if pen < 0.0:
-                    pen = 0.0
+                l_p = _pressure_length(cst, tab_d, ey, 0.0)
+                ext = t0y - ty_free if b_free < 0.0 else 0.0
+                n_p = dp * w_p * l_p * (1.0 - t0y / ext) if ext > 0.0 else 0.0
+                n0 = n_p
+            # the vacuum share acts on the lip's outer face along the pressure length l_p from
+            # the edge inwards: its resultant sits p_centre * l_p inside the edge
+            if n_p > 0.0 and n0 > 0.0:
+                inset = cst[_C_P_CENTRE] * l_p * (n_p / n0)
+            n0 -= cst[_C_C_LIP] * vty
+            # (the ANCF lip has no flattening stop: it bends past the holder face with the
+            # table's force until the holder rim meets it)
             if s[ia + 1] != 0.0:
                 vtx = (tx - s[S_TIPX0 + k]) / dt
             else:
                 vtx = bvx - bom * (0.0 - by)
             s[S_TIPX0 + k] = tx
-            fn, ft = _lip_tip_contact(s, ia, tx, vtx, n0, kc, pen, mu, kt, ct)
+            fn, ft = _lip_tip_contact(s, ia, tx, vtx, n0, mu, kt, ct)
             s[S_FN_EDGE0 + k] = fn
             Fx += ft
             Fy += fn
@@ -1581,20 +1114,7 @@ def _evaluate(cst, tab_d, tab_p, s, Cx, Cy, nx, ny, bx, by, bvx, bvy, bom, mu, k
     s[S_SEALED] = 1.0 if (s[S_EDGE0] != 0.0 and s[S_EDGE1] != 0.0) else 0.0
     s[S_F_NORMAL] = Fn
     if vol_section:
-        vol = _section_volume(cst, Cx, Cy, nx, ny, b_side0, b_side1)
-        if cst[_C_PG_N] != 0.0 and dp > 0.0:
-            # a sealed edge pulled off the surface: the ANCF lip laid on the surface by the vacuum
-            # peels up and its chamber grows more than the pseudo-rigid lip's section. (Known
-            # defect, why it is not the default: a perched MD-Gripper on four sealed cups rocks
-            # without end. The suction acts at the mouth centre along the axis, so a volume that
-            # changes with the tilt is not work-consistent with it; but a growth made consistent
-            # with the sealed edges' forces rocks as well, so the cause is not settled; the mean
-            # edge lift, tilt-independent, rests but loses the agreement gain: geometry/model.toml)
-            if s[S_EDGE0] != 0.0 and t0p > 0.0:
-                vol += _pull_growth(cst, tab_p, t0p, dp)
-            if s[S_EDGE1] != 0.0 and t0m > 0.0:
-                vol += _pull_growth(cst, tab_p, t0m, dp)
-        s[S_VOLUME] = vol
+        s[S_VOLUME] = _section_volume(cst, Cx, Cy, nx, ny, b_side0, b_side1)
     return Fx, Fy, M, Fn
 
 
@@ -1633,42 +1153,26 @@ def evaluate_cup(c: CupConstants, st: CupState, Cx, Cy, nx, ny, bx, by, bvx, bvy
 
 
 @njit
-def _lip_tip_contact(s, ia, x, vx, n0, kc, pen, mu, kt, ct):
-    """Normal and friction force ``(N, F_t)`` [N] at a PRB lip tip, consistent with the lip.
-
-    The massless PRB lip is in equilibrium when the tip force does the virtual work of the
-    spring, ``N dty/db + F_t dtx/db = U'(b)``: ``N = n0 - kc F_t`` with the frictionless
-    value ``n0`` [N] (spring and damping) and ``kc = dtx/dty`` [1], plus the stiff penalty
-    ``pen`` [N] of a lip flattened beyond reach. Friction is Coulomb with the contact's stick
-    spring (anchor ``s[ia]``, flag ``s[ia + 1]``): the trial stick force
-    ``-kt (x - anchor) - ct vx`` sticks if it is inside the cone ``mu N``; otherwise the tip
-    slides with ``F_t = sigma mu N`` and ``N = n0 / (1 + sigma mu kc) + pen`` (friction
-    opposing the outward spreading of a lip being flattened stiffens it, friction opposing its
-    return softens it; the denominator is floored at :data:`JAM_FLOOR`, a lip whose tip path is
-    steeper than the friction angle jams).
+def _lip_tip_contact(s, ia, x, vx, n0, mu, kt, ct):
+    """``(N, F_t)`` of a lip tip on the surface at ``x`` [m] moving at ``vx`` [m/s] along it, with
+    the normal force ``n0`` [N] of the lip law (the ANCF table holds the friction of the
+    spreading lip, so friction does not feed back into the normal force). Friction is Coulomb
+    with the contact's stick spring (anchor ``s[ia]``, flag ``s[ia + 1]``): the trial stick
+    force ``-kt (x - anchor) - ct vx`` sticks if it is inside the cone ``mu N``; otherwise the
+    tip slides with ``F_t = sigma mu N``.
     """
-    if n0 + pen <= 0.0:
+    if n0 <= 0.0:
         s[ia + 1] = 0.0
         return 0.0, 0.0
     if s[ia + 1] == 0.0:
         s[ia] = x
         s[ia + 1] = 1.0
     f = -kt * (x - s[ia]) - ct * vx
-    n = n0 - kc * f
-    if n < 0.0:
-        n = 0.0
-    n += pen
+    n = n0
     lim = mu * n
     if -lim <= f <= lim:
         return n, f
     sg = 1.0 if f > 0.0 else -1.0
-    d = 1.0 + sg * mu * kc
-    if d < JAM_FLOOR:
-        d = JAM_FLOOR
-    n = n0 / d
-    if n < 0.0:
-        n = 0.0
-    n += pen
     f = sg * mu * n
     s[ia] = x + f / kt
     return n, f
@@ -1704,7 +1208,7 @@ N_PARAM = 13
 
 
 @njit
-def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
+def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks):
     """The cup contacts of one impact step (the reduced model's pre-step, kernel).
 
     Updates the body rows ``B`` from the ODE2 coordinates ``q`` and velocities ``v`` (reference
@@ -1713,10 +1217,7 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
     ``t + h``, so evaluating them at the start state would lag them one step), evaluates every cup of ``G``/``S`` whose mouth centre is within reach
     (``prm[P_REACH]``, under a vacuum ``prm[P_REACH_VAC]``) with :func:`evaluate_cup`'s kernel,
     accumulates the contact loads on the bodies (``B_FX``, ``B_FY``, ``B_M``, reset here) and
-    fills the pneumatic inputs ``vols``, ``gaps``, ``leaks`` and, with the lip table's chamber
-    volume under vacuum, each chamber's compliance row ``dvol[j]`` (the volume ratio [1] over
-    the table's vacuum levels at the cup's compression ``S_DEPTH``; see
-    :meth:`cupmech.model.pneumatics.PneumaticNetwork.set_compliance`). With
+    fills the pneumatic inputs ``vols``, ``gaps`` and ``leaks``. With
     ``prm[P_WITH_LIPS] = 0`` (full model) the lips are read from each row's ANCF read-out
     (``S_EXT*``).
 
@@ -1805,22 +1306,7 @@ def cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol):
         vols[j] = s[S_VOLUME]
         gaps[j] = s[S_DELTA]
         leaks[j] = _leak_area(cst, s, rough)
-        if with_lips and cst[_C_HAS_TDV] != 0.0:
-            _vacuum_volume_row(tab_d[0], tab_p, s[S_DEPTH], dvol[j])
     return 0, fn_tot, any_edge
-
-
-@njit
-def _vacuum_volume_row(depths, tab_p, d, out):
-    """The chamber volume ratio [1] under each tabulated vacuum level (``tab_p`` rows 2..) at
-    the compression ``d`` [m], clipped to the table's depths."""
-    n = depths.shape[0]
-    if d < depths[0]:
-        d = depths[0]
-    elif d > depths[n - 1]:
-        d = depths[n - 1]
-    for m in range(out.shape[0]):
-        out[m] = _interp(depths, tab_p[2:, m], d)
 
 
 @njit

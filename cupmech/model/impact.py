@@ -181,13 +181,13 @@ N_OUT = 12
 
 
 @njit
-def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol,
-                   pn_par, pn_m, pn_vol, pn_mdot, pn_wk, pn_iw, pn_gauge, pn_dpg, pn_dv, dt, rebase,
+def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks,
+                   pn_par, pn_m, pn_vol, pn_mdot, pn_wk, pn_iw, pn_gauge, dt, rebase,
                    outline, O, stops, F, out):
     """One pre-step of the impact model (kernel): cups, pneumatics, suction, loads, reductions.
 
     In this order: the cup contacts of :func:`cupmech.model.cup.cups_step` (bodies ``B`` from
-    ``q``, ``v``; pneumatic inputs ``vols``, ``gaps``, ``leaks``, ``dvol``); with ``rebase`` each
+    ``q``, ``v``; pneumatic inputs ``vols``, ``gaps``, ``leaks``); with ``rebase`` each
     chamber re-based to ambient pressure at its first volume (as
     :meth:`~cupmech.model.pneumatics.PneumaticNetwork.reset_chamber`); one backward-Euler step
     of ``dt`` [s] of the network whose arrays are ``pn_*`` (as
@@ -206,7 +206,7 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvo
     Returns 0; 1 when a body state is not finite (nothing after the bodies is evaluated), 2 when
     the pneumatic Newton iteration diverged, 3 when the pneumatic inputs are short.
     """
-    status, fn_tot, any_edge = _cup.cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvol)
+    status, fn_tot, any_edge = _cup.cups_step(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks)
     if status != 0:
         return 1
     n = G.shape[0]
@@ -217,7 +217,7 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks, dvo
     it = 0
     if dt > 0.0:
         it = _pn._step_kernel(pn_par, pn_m, pn_vol, pn_mdot, vols, gaps, leaks, dt, _pn.ADVANCE_TOL,
-                              _pn.ADVANCE_MAX_ITER, _pn.ADVANCE_V_MIN, pn_wk, pn_iw, pn_gauge, pn_dpg, pn_dv)
+                              _pn.ADVANCE_MAX_ITER, _pn.ADVANCE_V_MIN, pn_wk, pn_iw, pn_gauge)
         if it == -2:
             return 3
         if it < 0:
@@ -372,8 +372,7 @@ class ImpactModel:
         self.grippers = [add_gripper(mbs, gripper=grip, quad=quad, side=sd, airframe=self.air, position=pos,
                                      angle=ang, velocity=vel, gravity=self.gvec,
                                      stop_damping_ratio=model.contact.pad_damping_ratio,
-                                     explicit_stops=(s.fidelity == "reduced"
-                                                     and model.solver.reduced_chute_stops == "explicit"))
+                                     explicit_stops=s.fidelity == "reduced")
                          for sd in sides]
         self.outline = outline_points(quad)
         # the pre-step's loads on every body (fx, fy, m at the COM), one object for all
@@ -412,7 +411,7 @@ class ImpactModel:
             ref = mbs.GetNodeOutput(b.node, exu.OutputVariableType.Coordinates, exu.ConfigurationType.Reference)
             b.rx, b.ry, b.rth = float(ref[0]), float(ref[1]), float(ref[2])
         self.bodies = bodies
-        # chute end stops applied by the pre-step kernel (model.solver.reduced_chute_stops):
+        # chute end stops applied by the pre-step kernel (reduced model):
         # per body row (k, c, lower, upper, torque of the step, slider flag), k = 0: none
         self._stops = np.zeros((len(bodies), 6))
         ib = 1
@@ -484,13 +483,6 @@ class ImpactModel:
         # the pre-step loads enter the step's equilibrium at its end (generalized-alpha solves
         # at t + h): the kernels evaluate them at the predicted end state q + theta h v
         prm[_cup.P_LAG] = model.solver.load_predictor * self.h
-        # chamber compliance: each chamber's volume under its vacuum relative to the cone (lip
-        # table), rows refreshed by the kernel every step from the cups' compression
-        if self._with_lips and self.cc.tab_vr:
-            self._dvol = np.ones((n, self._tab_p.shape[1]))
-            self.pneu.set_compliance(self._tab_p[0], self._dvol)
-        else:
-            self._dvol = np.zeros((n, 1))
         self._outline = np.array(self.outline, dtype=np.float64).reshape(-1, 2)
         self._O = np.zeros((len(self.outline), 2))      # outline contacts' (anchor, active)
         self._prev_mask = 0                  # sealed cups of the previous step (bit mask)
@@ -582,8 +574,8 @@ class ImpactModel:
         # first step's kernel (_rebase)
         code = prestep_kernel(sd.GetODE2Coordinates(), sd.GetODE2Coordinates_t(), self._B, self._G, self._S,
                               self._cst, self._tab_d, self._tab_p, self._prm, self._vols, self._gaps, self._leaks,
-                              self._dvol, net._par, net._m, net._vol, net._mdot, net._wk, net._iw, net._gauge,
-                              net._dpg, net._dv, dt, self._rebase, self._outline, self._O, self._stops, self._F,
+                              net._par, net._m, net._vol, net._mdot, net._wk, net._iw, net._gauge,
+                              dt, self._rebase, self._outline, self._O, self._stops, self._F,
                               self._out)
         if code:
             rec = self.record
@@ -716,8 +708,7 @@ class ImpactModel:
                 elif self._t_rest is not None and t - self._t_rest >= solver.hold_time:
                     rec.held = True
                     return False
-                if not sealed_names and (solver.seal_loss_end == "after_hold"
-                                         or t - self._t_unsealed >= solver.hold_time):
+                if not sealed_names and t - self._t_unsealed >= solver.hold_time:
                     return False
             # (an unsealed cup that left the surface after the perch ends the run only through
             # the general separation test below: the airframe may be rotating onto another cup)
@@ -818,9 +809,11 @@ class ImpactModel:
         # in the increment and full Newton meets the tolerance in ~1 iteration; the reused
         # Jacobian of modified Newton lags the slider joints' rotation (4.2 iterations per step
         # on the MD-Gripper at 1e-8, geometry/model.toml)
-        ti.newton.useModifiedNewton = solver.reduced_newton == "modified"
+        ti.newton.useModifiedNewton = False
         ti.newton.relativeTolerance = solver.reduced_newton_tolerance
-        ti.newton.numericalDifferentiation.jacobianConnectorDerivative = solver.reduced_jacobian == "exact"
+        # the connectors' Jacobian derivative left out: the Jacobian is approximate in the slider
+        # joints' geometric terms, the residual is not, so Newton stops on the same solution
+        ti.newton.numericalDifferentiation.jacobianConnectorDerivative = False
         ti.generalizedAlpha.spectralRadius = solver.spectral_radius
         ti.stepInformation = 0
         ss.solution.file.write = False

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["full_lip_response", "full_edge_response", "reduced_lip_response", "lip_table_from_full", "swing_from_full",
+__all__ = ["full_lip_response", "reduced_lip_response", "lip_table_from_full", "swing_from_full",
            "sealed_pull_volumes", "write_table"]
 
 def _designs(model=None, cup=None, surface=None):
@@ -179,17 +179,6 @@ def _edge_lip(beta_deg: float, travel, pressure=None, lip_elements: int | None =
     return mbs, hs, _press_settings(mbs, hs, model, pressure), model
 
 
-def full_edge_response(beta_deg: float, depths_mm=(0.5, 1.0, 2.0, 3.0, 4.0), *, dp: float = 0.0,
-                       lip_elements: int | None = 4, speed: float = 0.02, model=None, cup=None, surface=None):
-    """One ANCF lip side (+1) of a fixed cup pressed at ``speed`` by a surface that its lip meets
-    at the angle ``beta_deg`` (:func:`_edge_lip`), under the constant chamber vacuum ``dp`` [Pa]
-    (as :func:`full_lip_response`); returns the edge's normal force [N] at each depth [mm] of its
-    rest face past the surface (the median of five samples 0.05 mm apart, as
-    :func:`full_lip_response`)."""
-    mbs, hs, ss, model = _edge_lip(beta_deg, speed, (lambda t: dp) if dp else None, lip_elements, model, cup, surface)
-    return _press_samples(mbs, ss, model, hs, depths_mm, speed)[0][0]
-
-
 def lips_only(c):
     """The reduced cup constants ``c`` with only the lips responding: the trigger and the holder
     rim and stop kept out of the way (the lip experiments here, ``benchmarks/lip_replay.py``)."""
@@ -251,227 +240,8 @@ def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5,
 #: depths [mm] of the tabulated characteristic and the vacuum levels [Pa] of its pressure share
 TABLE_DEPTHS_MM = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5)
 TABLE_DP = (20e3, 40e3, 60e3)
-#: angles [deg] at which the lip meets the surface, of the force-by-angle table (aligned: 35)
-TABLE_EDGE_ANGLES_DEG = (5.0, 15.0, 25.0, 35.0, 45.0, 55.0, 65.0, 75.0)
 #: (tilt [deg], dp [Pa]) cases reported beside the table (checks, not fitted)
 CHECK_CASES = ((10.0, 0.0), (20.0, 0.0), (0.0, 30e3))
-
-
-def _edge_cycle(beta_deg: float, dp: float, dmax_mm: float, depths_mm, *, lip_elements: int | None = 4,
-                speed: float = 0.02):
-    """One ANCF lip side pressed at ``speed`` to ``dmax_mm`` and released at ``speed`` (as
-    :func:`full_edge_response`, the constant vacuum ``dp`` on from the start); the edge's normal
-    force [N] at each of ``depths_mm`` (<= ``dmax_mm``) on the way in and on the way out (each
-    the median of five samples 0.05 mm apart, as :func:`full_lip_response`)."""
-    import numpy as np
-
-    t_turn = (1e-3 * dmax_mm + 1e-4) / speed
-
-    def travel(t):
-        if t < t_turn:
-            return speed * t - 1e-4, speed
-        return speed * (2.0 * t_turn - t) - 1e-4, -speed
-
-    mbs, hs, ss, model = _edge_lip(beta_deg, travel, (lambda t: dp) if dp else None, lip_elements)
-    t, load, unload = 0.0, {}, {}
-    ds = sorted(float(x) for x in depths_mm if x <= dmax_mm + 1e-9)
-    for d in ds:
-        fs = []
-        for dd in (-0.1, -0.05, 0.0, 0.05, 0.1):
-            if d + dd > dmax_mm + 1e-9:
-                continue
-            t = _solve_span(mbs, ss, model, t, (1e-3 * max(d + dd, 0.0) + 1e-4) / speed)
-            fs.append(float(hs[0].normal_force(mbs)))
-        load[d] = float(np.median(fs))
-    for d in reversed(ds):
-        fs = []
-        for dd in (0.1, 0.05, 0.0, -0.05, -0.1):
-            if d + dd > dmax_mm + 1e-9 or d + dd < 0.0:
-                continue
-            t = _solve_span(mbs, ss, model, t, 2.0 * t_turn - (1e-3 * (d + dd) + 1e-4) / speed)
-            fs.append(float(hs[0].normal_force(mbs)))
-        unload[d] = float(np.median(fs))
-    return [load[d] for d in ds], [unload[d] for d in ds]
-
-
-#: peak depths [mm] of the release experiments (:func:`return_branch_from_full`) and the peak
-#: depth of the return branch itself (deeper than the table, so that its tip slides back over
-#: all the table's depths)
-RELEASE_DMAX_MM = (1.0, 2.0, 3.0, 4.0, 5.5)
-RETURN_DMAX_MM = 8.0
-
-
-def _deficits(cycles, ds, dps, w):
-    """Per depth of ``ds``: the way-in minus way-out force without vacuum [N] and the same of
-    the pressure length [m] (least squares over ``dps``), from ``cycles[dp] = (in, out)``."""
-    d0 = [a - b for a, b in zip(*cycles[0.0])]
-    den = sum((dp * w) ** 2 for dp in dps)
-    dl = []
-    for i in range(len(ds)):
-        num = sum(dp * w * ((cycles[dp][0][i] - cycles[dp][1][i]) - d0[i]) for dp in dps)
-        dl.append(num / den)
-    return d0, dl
-
-
-def return_branch_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TABLE_DP, *,
-                            dmax_mm: float = RETURN_DMAX_MM, release_dmax_mm=RELEASE_DMAX_MM,
-                            beta_deg: float = 35.0) -> dict:
-    """The ANCF lip edge's friction hysteresis, for the reduced lip's two-branch edge law.
-
-    A lip edge pressed into the surface slides outwards and friction adds to its force (the way
-    in, the loading table); released, its tip first sticks, then slides back inwards and
-    friction takes off (the way out, the *return branch*): at the same depth the released lip
-    pushes less. From :func:`_edge_cycle` at the angle ``beta_deg`` (35: the aligned cup):
-
-    * the return branch, pressed to ``dmax_mm`` (past the table) and released: the deficit of
-      the force without vacuum ``return_force_deficit_N`` and of the pressure length
-      ``return_pressure_length_deficit_m`` (least squares over ``dps`` as
-      :func:`lip_table_from_full`) at each table depth, clipped at 0;
-    * the transition, from releases of ``release_dmax_mm``: the share ``z`` of the return
-      deficit reached after a release ``u`` follows ``1 - exp(-u / u_s)``; ``return_stick_m``
-      = ``u_s``, least squares on the vacuum deficits (golden-section search over 0.05-3 mm).
-
-    Returns the three and the release rows ``release`` (``dmax_mm``, ``depth_mm``,
-    ``pressure_length_deficit_m``) as checks."""
-    import numpy as np
-
-    from cupmech.model.lip import lip_section
-
-    cup, _, _ = _designs()
-    w = lip_section(cup).width
-    ds = [float(x) for x in depths_mm]
-    cyc = {dp: _edge_cycle(beta_deg, dp, dmax_mm, ds, lip_elements=lip_elements) for dp in (0.0,) + tuple(dps)}
-    d0, dl = _deficits(cyc, ds, dps, w)
-    ret_n = [max(x, 0.0) for x in d0]
-    ret_l = [max(x, 0.0) for x in dl]
-    rows = []
-    for dm in release_dmax_mm:
-        dsr = [x for x in ds if x <= dm + 1e-9]
-        cr = {dp: _edge_cycle(beta_deg, dp, dm, dsr, lip_elements=lip_elements) for dp in (0.0,) + tuple(dps)}
-        rows.append({"dmax_mm": dm, "depth_mm": dsr, "pressure_length_deficit_m": _deficits(cr, dsr, dps, w)[1]})
-
-    def sse(us):
-        e = 0.0
-        for r in rows:
-            for d, x in zip(r["depth_mm"], r["pressure_length_deficit_m"]):
-                z = 1.0 - math.exp(-(r["dmax_mm"] - d) / us)
-                e += (x - z * float(np.interp(d, ds, ret_l))) ** 2
-        return e
-
-    lo, hi = 0.05, 3.0
-    g = 0.5 * (math.sqrt(5.0) - 1.0)
-    for _ in range(60):
-        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
-        if sse(a) < sse(b):
-            hi = b
-        else:
-            lo = a
-    return {"return_force_deficit_N": ret_n, "return_pressure_length_deficit_m": ret_l,
-            "return_stick_m": 1e-3 * 0.5 * (lo + hi), "return_dmax_m": 1e-3 * dmax_mm, "release": rows,
-            "return_beta_deg": beta_deg}
-
-
-#: lip angles [deg] (35: the aligned cup; smaller: the high edge of a tilted cup) and vacuum
-#: levels [Pa] of the sealed-edge table (:func:`sealed_edge_from_full`), and its height grid
-#: (fractions of the opening height; as many points as the table's depths, so that its rows
-#: sit in the same array)
-SEALED_ANGLES_DEG = (5.0, 15.0, 25.0, 35.0)
-SEALED_DP = (20e3, 40e3, 60e3, 80e3, 100e3)
-
-
-def sealed_edge_pull(beta_deg: float, dp: float, *, depth_mm: float = 1.0, speed: float = 0.02, ramp: float = 0.03,
-                     dh_mm: float = 0.05, lip_elements: int = 4):
-    """One ANCF lip side sealed as in a perch and pulled off: pressed by a surface that its lip
-    meets at ``beta_deg`` to ``depth_mm`` without vacuum, the vacuum ramped to ``dp`` [Pa] over
-    ``ramp`` s, and then the surface recedes along its normal at ``speed``. Returns ``(h_open
-    [m], rows)``: the height of the edge's rest face above the surface at which the edge
-    lets go (its seal gap passes 10 um; the last height reached if the solver stops at the
-    snap) and ``(h [m], normal force [N])`` every ``dh_mm`` on the way."""
-    t_press = (1e-3 * depth_mm + 1e-4) / speed
-    t_vac = t_press + 0.005
-    t_pull = t_vac + ramp + 0.005
-
-    def travel(t):
-        if t < t_press:
-            return speed * t - 1e-4, speed
-        if t < t_pull:
-            return 1e-3 * depth_mm, 0.0
-        return 1e-3 * depth_mm - speed * (t - t_pull), -speed
-
-    mbs, hs, ss, model = _edge_lip(beta_deg, travel, lambda t: dp * min(max(t - t_vac, 0.0) / ramp, 1.0), lip_elements)
-    t = _solve_span(mbs, ss, model, 0.0, t_pull)
-    rows, h, dh = [], -1e-3 * depth_mm, 1e-3 * dh_mm
-    while h < 0.015:
-        try:
-            t = _solve_span(mbs, ss, model, t, t_pull + (h + dh + 1e-3 * depth_mm) / speed)
-        except Exception:      # the solver stops at the snap-off: the last converged height
-            return h, rows
-        h += dh
-        if float(hs[0].seal_gap(mbs)) > 1e-5:
-            return h, rows
-        rows.append((h, float(hs[0].normal_force(mbs))))
-    return h, rows
-
-
-#: ANCF elements of the lip in the sealed-edge tables (:func:`sealed_edge_from_full`,
-#: :func:`sealed_open_by_speed`): the design file's ``model.lip.elements`` (the fidelity sets'
-#: full references run at 4, ``benchmarks/fidelity_agreement.py --lip-elements``). The opening height is
-#: where the discretisation shows: at 35 deg / 80 kPa the edge lets go at 3.55 mm with 4
-#: elements, 3.725 with 8 and 3.75 with 16 (pull steps of 0.025 mm), where the static edge
-#: force the rest of the table holds agrees within 0.5 % between 4 and 8 (geometry/model.toml)
-SEALED_LIP_ELEMENTS = 8
-
-#: surface speeds [m/s] of the rate-dependent sealed-edge table (:func:`sealed_open_by_speed`);
-#: the first is the static table's (:func:`sealed_edge_pull`'s default), the last about the
-#: fastest rise of a sealed edge in the validation box's rebounds
-SEALED_SPEEDS = (0.02, 0.2, 0.4, 0.8, 1.2)
-
-
-def sealed_open_by_speed(lip_elements: int | None = None, speeds=SEALED_SPEEDS, angles_deg=SEALED_ANGLES_DEG,
-                         dps=SEALED_DP, static=None) -> dict:
-    """The sealed edge's opening height by the speed at which it is pulled off: per speed,
-    lip angle and vacuum the height [m] of :func:`sealed_edge_pull` with the surface pressing
-    and receding at that speed (``sealed_open_height_by_speed_m``, one row per speed and angle,
-    speed-major, over ``dps``). The ANCF lip lags the receding surface by its inertia and
-    damping, so a fast pull opens higher: at 35 deg and 80 kPa 3.55 mm at 0.02 m/s, 3.85 mm
-    at 0.4 m/s (model.reduced_lip.sealed_edge = "ancf_pull_rate"; 4 elements: 3.55 and 3.85 mm).
-    ``static``: the result of :func:`sealed_edge_from_full` on the same lip, angles and vacuum
-    levels; its opening heights are the rows of the first speed (its pull speed, 0.02 m/s),
-    which are then not pulled again."""
-    lip_elements = SEALED_LIP_ELEMENTS if lip_elements is None else lip_elements
-    reuse = static is not None and speeds[0] == 0.02
-    rows = [list(r) for r in static["sealed_open_height_m"]] if reuse else []
-    rows += [[float(sealed_edge_pull(b, dp, speed=v, lip_elements=lip_elements)[0]) for dp in dps]
-             for v in speeds[1 if reuse else 0:] for b in angles_deg]
-    return {"speed_m_s": [float(v) for v in speeds], "rows": rows}
-
-
-def sealed_edge_from_full(lip_elements: int | None = None, angles_deg=SEALED_ANGLES_DEG, dps=SEALED_DP,
-                          n_x: int = len(TABLE_DEPTHS_MM)) -> dict:
-    """The reduced lip's sealed-edge law from :func:`sealed_edge_pull`: per lip angle and vacuum
-    the height ``h_open`` [m] of the rest face above the surface at which a sealed edge lets go
-    (``sealed_open_height_m``, rows per angle over ``dps``) and the shape of its force on the
-    way, ``N(x h_open) / N(0)`` at ``x = 0, 1/(n_x - 1), ..., 1`` (``sealed_force_shape``, one
-    row per angle and vacuum, angle-major; the last point is the force just before the snap)."""
-    import numpy as np
-
-    lip_elements = SEALED_LIP_ELEMENTS if lip_elements is None else lip_elements
-    ho, shape = [], []
-    for b in angles_deg:
-        row = []
-        for dp in dps:
-            h_open, rows = sealed_edge_pull(b, dp, lip_elements=lip_elements)
-            hh = np.array([r[0] for r in rows if r[0] >= -1e-9])
-            nn = np.array([r[1] for r in rows if r[0] >= -1e-9])
-            n0 = float(np.interp(0.0, hh, nn)) if len(hh) else 0.0
-            xs = np.linspace(0.0, 1.0, n_x)
-            f = np.interp(xs * h_open, hh, nn) / n0 if n0 > 0.0 else np.zeros(n_x)
-            shape.append([float(min(max(v, 0.0), 1.0)) for v in f])
-            row.append(float(h_open))
-        ho.append(row)
-    return {"lip_elements": lip_elements, "sealed_edge_angle_rad": [math.radians(b) for b in angles_deg],
-            "sealed_edge_dp_Pa": list(dps),
-            "sealed_open_height_m": ho, "sealed_force_shape": shape}
 
 
 def _reduced_edge_pose(beta_deg: float, model=None):
@@ -518,30 +288,6 @@ def reduced_edge_cycle(beta_deg: float, dp: float, dmax_mm: float, depths_mm, *,
             ev(h, speed, step)
         unload[d] = st.fn_edge[0]
     return [load[d] for d in ds], [unload[d] for d in ds]
-
-
-def reduced_sealed_edge_pull(beta_deg: float, dp: float, *, depth_mm: float = 1.0, speed: float = 0.02,
-                             ramp: float = 0.03, step: float = 2e-4, model=None):
-    """The reduced counterpart of :func:`sealed_edge_pull`: edge 0 pressed to ``depth_mm``, the
-    vacuum ramped to ``dp`` over ``ramp``, then pulled off at ``speed``; returns ``(h_open [m],
-    rows)`` as that function (``rows``: ``(h [m], force [N])`` every step)."""
-    c, st, ev = _reduced_edge_pose(beta_deg, model)
-    h = 1e-4
-    while h > -1e-3 * depth_mm:
-        h -= speed * step
-        ev(h, -speed, step)
-    n = max(1, int(round(ramp / step)))
-    for k in range(1, n + 1):
-        st.dp = dp * k / n
-        ev(h, 0.0, step)
-    rows = []
-    while h < 0.015:
-        h += speed * step
-        ev(h, speed, step)
-        if not st.edge_in[0]:
-            return h, rows
-        rows.append((h, st.fn_edge[0]))
-    return h, rows
 
 
 #: lip angles [deg] of the seal-first pressure-length table (:func:`seal_first_pressure_length`;
@@ -630,16 +376,11 @@ def lip_table_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=TA
     # depth 0: the force vanishes, the pressure length extrapolates the first two points
     l0 = max(ell[0] - (ell[1] - ell[0]) * d[0] / (d[1] - d[0]), 0.0)
     rdp, reach = free_reach_from_full(lip_elements)
-    vr = vacuum_volume_from_full(lip_elements, [0.0] + d, rdp)
     sw = swing_from_full(lip_elements)
-    fb = [[0.0] + full_edge_response(b, d, lip_elements=lip_elements) for b in TABLE_EDGE_ANGLES_DEG]
-    ret = return_branch_from_full(lip_elements, [0.0] + d, dps)
-    sealed = sealed_edge_from_full()
-    sealed_rate = sealed_open_by_speed(static=sealed)
     sf = seal_first_pressure_length(lip_elements, [0.0] + d, dps)
-    pg_step, pg_rows = pull_growth_from_full(lip_elements, rdp)
-    return {"pull_growth": {"step_m": pg_step, "rows": pg_rows}, "seal_first_angle_rad": [math.radians(b) for b in SEAL_FIRST_ANGLES_DEG], "seal_first_pressure_length_m": sf, "sealed": sealed, "sealed_rate": sealed_rate, "return": ret, "swing": sw, "edge_angle_rad": [math.radians(b) for b in TABLE_EDGE_ANGLES_DEG], "force_by_angle_N": fb, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
-            "reach_dp_Pa": rdp, "reach_m": reach, "volume_ratio": vr,
+    return {"seal_first_angle_rad": [math.radians(b) for b in SEAL_FIRST_ANGLES_DEG], "seal_first_pressure_length_m": sf,
+            "swing": sw, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": [0.0] + n0, "pressure_length_m": [l0] + ell,
+            "reach_dp_Pa": rdp, "reach_m": reach,
             "width_m": w, "lip_elements": lip_elements, "full": {"0": f0, **{f"{k:g}": v for k, v in fulls.items()}}}
 
 
@@ -734,27 +475,6 @@ def _sealed_reduced_lips(depth_mm: float, dp: float, *, speed: float, ramp: floa
     return c, st, at, d, model, surface
 
 
-def sealed_volume_ratio(depth_mm: float, dps=REACH_DP, *, lip_elements: int = 4, speed: float = 0.02,
-                        ramp: float = 0.03) -> list:
-    """Chamber volume of a sealed cup under its vacuum over the volume without, ANCF lips.
-
-    The lips of a fixed, aligned cup are pressed by a flat surface at ``speed`` to
-    ``depth_mm`` without vacuum (the edges seal and stick where they land), the surface then
-    stops and the vacuum on the lips ramps quasi-statically to ``max(dps)`` over ``ramp`` s; at
-    each level of ``dps`` the ratio ``V(dp) / V(0)`` of the lips' chamber volume (both sides,
-    :meth:`cupmech.model.lip.LipHandle.chamber_volume`; the first entry is 1). This is the
-    order of a perch -- seal, then vacuum -- so the tips are held by friction; a lip put under
-    vacuum before it touches curls inwards first and gives a smaller ratio (0.56 against 0.62
-    at 1 mm and 40 kPa)."""
-    dp_max = max(dps)
-    mbs, hs, ss, model, t_hold, _ = _sealed_lips(depth_mm, dp_max, speed=speed, ramp=ramp, lip_elements=lip_elements)
-    t0, vols = 0.0, []
-    for dp in dps:
-        t0 = _solve_span(mbs, ss, model, t0, t_hold + ramp * dp / dp_max)
-        vols.append(sum(float(h.chamber_volume(mbs)) for h in hs))
-    return [v / vols[0] for v in vols]
-
-
 #: holder lifts [mm] of :func:`sealed_pull_volumes` (surface past the first touch of the rest
 #: face; negative: pressed)
 PULL_LIFTS_MM = (0.0, 0.5, 1.0, 1.5, 2.0)
@@ -798,53 +518,6 @@ def sealed_pull_volumes(dp: float, lifts_mm=PULL_LIFTS_MM, *, fidelity: str = "f
             break
         out[i] = st.volume
     return out
-
-
-#: lift step [mm] and number of lifts of the pull-growth table (:func:`pull_growth_from_full`)
-PULL_GROWTH_STEP_MM, PULL_GROWTH_N = 0.25, 17
-
-
-def pull_growth_from_full(lip_elements: int = 4, dps=REACH_DP, *, step_mm: float = PULL_GROWTH_STEP_MM,
-                          n: int = PULL_GROWTH_N, depth_mm: float = 1.0):
-    """The lip table's pull growth (``model.reduced_lip.chamber_pull = "ancf_growth"``).
-
-    :func:`sealed_pull_volumes` of both fidelities at the lifts ``0, step_mm, ..., (n - 1)
-    step_mm`` and each vacuum of ``dps``; the reduced lip with ``chamber_pull = "section"`` (the
-    lip section alone, whatever the design file's choice). The chambers as the impact models
-    count them (the ANCF lips' volume plus the trigger interior ``v_dead``; the reduced section
-    includes it). Entry ``[i][j]`` [m^3], at lift ``i`` and vacuum ``dps[j]``: the volume to add
-    to the reduced chamber so that it grows by the ANCF chamber's *relative* growth since lift 0,
-    ``V_r0 dV_a / V_a0 - dV_r``, clipped at 0 -- a shut chamber's pressure follows ``V0 / V``, and
-    the reduced chamber is larger than the collapsed ANCF one (3186 against 2050 mm^3 at 60 kPa),
-    so the same absolute growth would make too little passive vacuum. Each fidelity's volume is
-    held at its last sealed lift beyond it, and the column of 0 Pa is 0 (without vacuum the ANCF
-    lip lets go at once). Returns ``(step [m], rows)``."""
-    from cupmech.design import load_cup, load_model_params
-    from cupmech.model.cup import cup_constants
-
-    m = load_model_params()
-    section = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_pull": "section"})})
-    v_dead = cup_constants(load_cup(), section).v_dead
-    lifts = tuple(step_mm * i for i in range(n))
-
-    def held(vols):
-        out, last = [], vols[0]
-        for v in vols:
-            if math.isfinite(v):
-                last = v
-            out.append(last)
-        return out
-
-    cols = []
-    for dp in dps:
-        if dp <= 0.0:
-            cols.append([0.0] * n)
-            continue
-        va = held(sealed_pull_volumes(dp, lifts, fidelity="full", depth_mm=depth_mm, lip_elements=lip_elements))
-        vr = held(sealed_pull_volumes(dp, lifts, fidelity="reduced", depth_mm=depth_mm, model=section))
-        a0 = va[0] + v_dead
-        cols.append([0.0] + [max(vr[0] * (va[i] - va[0]) / a0 - (vr[i] - vr[0]), 0.0) for i in range(1, n)])
-    return 1e-3 * step_mm, [[cols[j][i] for j in range(len(dps))] for i in range(n)]
 
 
 #: tilts [deg] of the rocking experiment (:func:`sealed_rock_moments`)
@@ -915,22 +588,6 @@ def sealed_rock_moments(dp: float, tilts_deg=ROCK_TILTS_DEG, *, fidelity: str = 
         if not sealed:
             break
     return out
-
-
-def vacuum_volume_from_full(lip_elements: int = 4, depths_mm=TABLE_DEPTHS_MM, dps=REACH_DP):
-    """The table of :func:`sealed_volume_ratio`: one row per ``dps`` (the first, 0 Pa, is 1),
-    one column per depth; depth 0 takes the first pressed depth's value (a touching lip). The
-    rows are made non-increasing in ``dp`` (a running minimum removes the discretised
-    contact's jitter)."""
-    d = [x for x in depths_mm if x > 0.0]
-    cols = [sealed_volume_ratio(x, dps, lip_elements=lip_elements) for x in d]
-    rows = []
-    for m in range(len(dps)):
-        row = [min(c[m], 1.0) for c in cols]
-        if rows:
-            row = [min(a, b) for a, b in zip(row, rows[-1])]
-        rows.append(row)
-    return [([r[0]] if len(d) < len(depths_mm) else []) + r for r in rows]
 
 
 #: acceleration [m/s^2] of the swing experiments (a 150 g deceleration; the lip answers linearly)
@@ -1038,72 +695,6 @@ def _arr(xs) -> str:
     return "[" + ", ".join(f"{x:.6g}" for x in xs) + "]"
 
 
-def _pull_growth_lines(pg: dict) -> list:
-    """The lip table's pull-growth block (:func:`pull_growth_from_full`) as TOML lines."""
-    return ["# chamber of a sealed cup pulled off the surface (model.reduced_lip.chamber_pull = \"ancf_growth\";",
-            "# pull_growth_from_full): an aligned cup sealed as in a perch (pressed 1 mm, then the vacuum reach_dp_Pa",
-            "# ramped), the surface then receding at 0.02 m/s; per lift 0, step, 2 step, ... of the rest face above the",
-            "# surface (rows) and vacuum (columns, reach_dp_Pa) the volume [m^3] that gives the reduced chamber the ANCF",
-            "# chamber's relative growth since lift 0 (V_r0 dV_a / V_a0 - dV_r, clipped at 0; held beyond the seal",
-            "# opening): the vacuum lays the ANCF lip on the surface and it peels up; the pseudo-rigid section's shape",
-            "# is fixed by the pose",
-            f"pull_growth_lift_step_m = {pg['step_m']:.6g}",
-            "pull_growth_m3 = [" + ", ".join(_arr(r) for r in pg["rows"]) + "]"]
-
-
-def _sealed_lines(se: dict) -> list:
-    """The lip table's sealed-edge block (:func:`sealed_edge_from_full`) as TOML lines."""
-    return ["# sealed lip edge pulled off (model.reduced_lip.sealed_edge = \"ancf_pull\"; sealed_edge_from_full): one lip side",
-            "# sealed as in a perch (pressed 1 mm by a surface its lip meets at sealed_edge_angle_rad, then the vacuum",
-            "# sealed_edge_dp_Pa ramped), the surface then receding at 0.02 m/s. sealed_open_height_m: per angle over the",
-            "# vacuum levels, the height of the edge's rest face above the surface at which it lets go; sealed_force_shape:",
-            "# per angle and vacuum (angle-major), its force at x = 0 .. 1 of that height (len(depth_m) points) over the force",
-            "# at x = 0. ANCF lip of sealed_lip_elements elements (the design file's model.lip.elements; SEALED_LIP_ELEMENTS)",
-            f"sealed_lip_elements = {int(se.get('lip_elements', SEALED_LIP_ELEMENTS))}",
-            "sealed_edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in se["sealed_edge_angle_rad"]) + "]",
-            f"sealed_edge_dp_Pa = {_arr(se['sealed_edge_dp_Pa'])}",
-            "sealed_open_height_m = [" + ", ".join(_arr(r) for r in se["sealed_open_height_m"]) + "]",
-            "sealed_force_shape = [" + ", ".join(_arr(r) for r in se["sealed_force_shape"]) + "]"]
-
-
-def _sealed_rate_lines(sr: dict) -> list:
-    """The lip table's rate-dependent sealed-edge block (:func:`sealed_open_by_speed`) as TOML lines."""
-    return ["# sealed lip edge pulled off at speed (model.reduced_lip.sealed_edge = \"ancf_pull_rate\"; sealed_open_by_speed):",
-            "# as sealed_open_height_m, with the surface pressing and receding at sealed_open_speed_m_s; one row per speed",
-            "# and sealed_edge_angle_rad (speed-major) over sealed_edge_dp_Pa",
-            f"sealed_open_speed_m_s = {_arr(sr['speed_m_s'])}",
-            "sealed_open_height_by_speed_m = [" + ", ".join(_arr(r) for r in sr["rows"]) + "]"]
-
-
-def _replace_block(path, block: list, last_key: str, before: str) -> None:
-    """Replace (or add) the block of TOML lines ``block`` (its first line identifies it, the
-    line starting ``last_key = `` ends it) in the table ``path``, leaving the rest as it is; a
-    new block goes before the line starting with ``before`` (the order write_table uses), else
-    at the end."""
-    from pathlib import Path
-
-    lines = Path(path).read_text().splitlines()
-    if block[0] in lines:
-        i = lines.index(block[0])
-        j = next(k for k in range(i, len(lines)) if lines[k].startswith(f"{last_key} = ")) + 1
-        lines = lines[:i] + lines[j:]
-    at = next((k for k, ln in enumerate(lines) if ln.startswith(before)), len(lines))
-    Path(path).write_text("\n".join(lines[:at] + block + lines[at:]) + "\n")
-
-
-def write_pull_growth(pg: dict, path) -> None:
-    """Replace (or add) the pull-growth block of the table ``path``, leaving the rest as it is
-    (``python -m cupmech.model.lipfit --write --only pull_growth``)."""
-    _replace_block(path, _pull_growth_lines(pg), "pull_growth_m3", "# inertial swing of a free lip edge")
-
-
-def write_sealed(se: dict, sr: dict, path) -> None:
-    """Replace (or add) the two sealed-edge blocks of the table ``path`` (static and by speed),
-    leaving the rest as it is (``python -m cupmech.model.lipfit --write --only sealed``)."""
-    _replace_block(path, _sealed_lines(se), "sealed_force_shape", "# chamber of a sealed cup pulled off")
-    _replace_block(path, _sealed_rate_lines(sr), "sealed_open_height_by_speed_m", "# chamber of a sealed cup pulled off")
-
-
 def write_table(tab: dict, path) -> None:
     """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
     from pathlib import Path
@@ -1125,44 +716,14 @@ def write_table(tab: dict, path) -> None:
              f"pressure_length_m = {_arr(tab['pressure_length_m'])}",
              "# free axial reach of an unsupported lip edge under the vacuum (pressure ramped quasi-statically)",
              f"reach_dp_Pa = {_arr(tab['reach_dp_Pa'])}",
-             f"reach_m = {_arr(tab['reach_m'])}",
-             "# chamber volume of a sealed cup under its vacuum relative to the same cup without, V(depth, dp) / V(depth, 0):",
-             "# one row per reach_dp_Pa, one column per depth_m (pressed, then the vacuum ramped: the skirt bends into the",
-             "# chamber; ANCF lips of an aligned cup; used with model.reduced_lip.chamber_volume = vacuum_table)",
-             "volume_ratio = [" + ", ".join(_arr(r) for r in tab["volume_ratio"]) + "]"]
-    if tab.get("force_by_angle_N"):
-        lines += ["# edge force by the angle at which the lip meets the surface (model.reduced_lip.force_by_angle; full_edge_response):",
-                  "# one lip side pressed by a surface tilted so that its lip meets it at edge_angle_rad (35 deg: the aligned cup,",
-                  "# whose row is force_N; larger: the low edge of a tilted cup, smaller: the high one), no vacuum; one row per angle,",
-                  "# one column per depth_m of the edge's rest face past the surface",
-                  "edge_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["edge_angle_rad"]) + "]",
-                  "force_by_angle_N = [" + ", ".join(_arr(r) for r in tab["force_by_angle_N"]) + "]"]
-    ret = tab.get("return")
-    if ret:
-        lines += ["# return branch of a released lip edge (model.reduced_lip.hysteresis = \"ancf_return\"; return_branch_from_full):",
-                  f"# one lip side at {ret['return_beta_deg']:g} deg (the aligned cup) pressed to {1e3 * ret['return_dmax_m']:g} mm and released at 0.02 m/s under"
-                  " the table's vacuum levels; its",
-                  "# tip slides back and friction takes off: at each depth_m the way-in minus way-out force without vacuum [N]",
-                  "# and pressure length [m] (least squares over the vacuum levels), clipped at 0. return_stick_m: the release",
-                  "# over which a pressed edge reaches the branch, 1 - exp(-u / u_s), least squares on releases from "
-                  + ", ".join(f"{x['dmax_mm']:g}" for x in ret["release"]) + " mm",
-                  f"return_force_deficit_N = {_arr(ret['return_force_deficit_N'])}",
-                  f"return_pressure_length_deficit_m = {_arr(ret['return_pressure_length_deficit_m'])}",
-                  f"return_stick_m = {ret['return_stick_m']:.6g}"]
+             f"reach_m = {_arr(tab['reach_m'])}"]
     if tab.get("seal_first_pressure_length_m"):
         lines += ["# pressure length of an edge sealed first, then put under the vacuum (the order of a perch), by the angle",
-                  "# at which its lip meets the surface (model.reduced_lip.pressure_share = \"seal_first\";",
+                  "# at which its lip meets the surface (scales the pressure length of lips steeper than the aligned cup's;",
                   "# seal_first_pressure_length): one lip side pressed to depth_m without vacuum, then the vacuum ramped through",
                   f"# {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa, least squares; one row per angle, one column per depth_m",
                   "seal_first_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["seal_first_angle_rad"]) + "]",
                   "seal_first_pressure_length_m = [" + ", ".join(_arr(r) for r in tab["seal_first_pressure_length_m"]) + "]"]
-    se = tab.get("sealed")
-    if se:
-        lines += _sealed_lines(se)
-    if tab.get("sealed_rate"):
-        lines += _sealed_rate_lines(tab["sealed_rate"])
-    if tab.get("pull_growth"):
-        lines += _pull_growth_lines(tab["pull_growth"])
     sw = tab.get("swing")
     if sw:
         lines += ["# inertial swing of a free lip edge (model.reduced_lip.swing; swing_from_full): one lip side clamped to a fixed",
@@ -1222,29 +783,7 @@ def main(argv=None):
     ap.add_argument("--table", default="reduced_lip_table.toml",
                     help="file name in data/ that --write writes (model.reduced_lip.table selects it)")
     ap.add_argument("--out", default=None, help="write the comparison (JSON) here")
-    ap.add_argument("--only", choices=("pull_growth", "sealed"), default=None,
-                    help="with --write: recompute only this block of the existing table (the rest is kept)")
     a = ap.parse_args(argv)
-    if a.only:
-        if not a.write:
-            import sys
-
-            print("--only: needs --write", file=sys.stderr)
-            return 2
-        if a.only == "sealed":
-            se = sealed_edge_from_full()
-            sr = sealed_open_by_speed(static=se)
-            write_sealed(se, sr, data_dir() / a.table)
-            print(f"wrote the sealed-edge law ({SEALED_LIP_ELEMENTS} elements, {len(sr['speed_m_s'])} speeds) into "
-                  f"{data_dir() / a.table}")
-            return 0
-        from cupmech.model.cup import _lip_table_file
-
-        # the table's own vacuum levels (reach_dp_Pa), the columns the kernel interpolates over
-        step, rows = pull_growth_from_full(a.lip_elements, _lip_table_file(a.table)[3])
-        write_pull_growth({"step_m": step, "rows": rows}, data_dir() / a.table)
-        print(f"wrote the pull growth ({len(rows)} lifts) into {data_dir() / a.table}")
-        return 0
     tab = lip_table_from_full(a.lip_elements)
     if a.write:
         write_table(tab, data_dir() / a.table)

@@ -17,8 +17,7 @@ table must not be simulated with it:
 
 A table without a ``[fitted_lip]`` record is taken to be fitted to the lip of the design files
 in ``geometry/`` (as ``data/reduced_lip_table.toml``'s header says). A per-design fit covers the
-blocks the model's ``reduced_lip`` options use (:func:`needed_blocks`); options that need other
-blocks are refused for a lip other than the default's.
+blocks the reduced lip's law reads (:func:`needed_blocks`).
 """
 
 from __future__ import annotations
@@ -80,40 +79,14 @@ def lip_fingerprint(cup, model, surface) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()
 
 
-#: reduced_lip options -> the table blocks they read; None: not covered by a per-design fit
-_OPTION_BLOCKS = {
-    ("swing", "ancf_mode"): "swing", ("swing", "none"): "",
-    ("pressure_share", "seal_first_steep"): "seal_first_steep", ("pressure_share", "seal_first"): "seal_first",
-    ("pressure_share", "aligned"): "",
-    ("force_by_angle", "aligned"): "", ("force_by_angle", "ancf"): None,
-    ("hysteresis", "none"): "", ("hysteresis", "ancf_return"): None,
-    ("sealed_edge", "free_reach"): "", ("sealed_edge", "ancf_pull"): None, ("sealed_edge", "ancf_pull_rate"): None,
-    ("chamber_pull", "section"): "", ("chamber_pull", "ancf_growth"): None,
-}
+#: the table blocks of a per-design fit: the pressed edge, the free reach, the swing mode and
+#: the seal-first pressure length (the reduced lip's law, geometry/model.toml)
+BLOCKS = ("press", "reach", "swing", "seal_first_steep")
 
 
 def needed_blocks(model) -> tuple[str, ...]:
-    """The table blocks the model's ``reduced_lip`` options read (``press`` and ``reach`` always).
-
-    Raises
-    ------
-    CupmechInputError
-        An option whose block a per-design fit does not cover (one line naming it).
-    """
-    rl = model.reduced_lip
-    out = ["press", "reach"]
-    for (opt, val), blk in _OPTION_BLOCKS.items():
-        if getattr(rl, opt) != val:
-            continue
-        if blk is None:
-            raise CupmechInputError(f"model.reduced_lip.{opt} = {val!r}: a lip law fitted per lip design does not "
-                                    "cover this option; use the default lip or another option")
-        if blk:
-            out.append(blk)
-    if rl.chamber_volume == "vacuum_table" or (rl.chamber_volume == "lip_section" and rl.chamber_collapse > 0.0):
-        raise CupmechInputError("model.reduced_lip.chamber_volume / chamber_collapse: the vacuum volume table is not "
-                                "covered by a lip law fitted per lip design; use the default lip or chamber_collapse = 0")
-    return tuple(out)
+    """The table blocks a per-design fit of the model's reduced lip needs (:data:`BLOCKS`)."""
+    return BLOCKS
 
 
 def law_key(cup, model, surface) -> str:
@@ -192,8 +165,6 @@ def resolve_model(cup, model, surface):
     CupmechInputError
         The lip differs from the table's and no fit of it is cached (one line).
     """
-    if model.reduced_lip.law != "ancf_table":
-        return model
     fp = lip_fingerprint(cup, model, surface)
     if fp == _table_fingerprint(model):
         return model
@@ -370,7 +341,7 @@ def assemble_fit(key: str, designs: dict, results: list[dict], path: Path) -> di
     force, ell, press_res = _press_block(by["press"], w, d)
     rdp, reach = by["reach"][0]
     tab = {"lip_elements": LIP_ELEMENTS, "width_m": w, "depth_m": [0.0] + [1e-3 * x for x in d], "force_N": force,
-           "pressure_length_m": ell, "reach_dp_Pa": list(rdp), "reach_m": list(reach), "volume_ratio": [],
+           "pressure_length_m": ell, "reach_dp_Pa": list(rdp), "reach_m": list(reach),
            "script": "cupmech.model.liplaw (fitted to the lip of [fitted_lip])"}
     record = {"fingerprint": lip_fingerprint(cup, model, surface), "fit": FIT_VERSION, "key": key,
               "lip_elements": LIP_ELEMENTS, "blocks": list(blocks), "press_residual_N": press_res}
@@ -438,7 +409,7 @@ def ensure_lip_laws(designs: list[dict], runner=None, progress=None, scheduler=N
     todo: dict[str, dict] = {}
     for ds in designs:
         cup, model, surface = ds["cup"], ds["model"], ds["surface"]
-        if model.reduced_lip.law != "ancf_table" or lip_fingerprint(cup, model, surface) == _table_fingerprint(model):
+        if lip_fingerprint(cup, model, surface) == _table_fingerprint(model):
             out.append(LipLaw("default", model.reduced_lip.table))
             continue
         key = law_key(cup, model, surface)

@@ -63,14 +63,6 @@ Lip check valve (option ``vent_area``)
     at least ``vent_area``. The leak flow stays continuous and monotone in ``p_i`` (only its
     slope changes at ``p_i = p_a``), so the Newton iteration keeps converging.
 
-Chamber compliance (option :meth:`PneumaticNetwork.set_compliance`)
-    A lip that gives way to the chamber's own vacuum makes the chamber volume a function of its
-    pressure, ``V_i(p_i) = V_i r_i(p_a - p_i)`` with a tabulated ratio ``r_i <= 1`` (the
-    reduced cup's, from the ANCF lips: :mod:`cupmech.model.cup`). It enters the implicit step
-    (``c_i p_i`` becomes ``c_i r_i(p_a - p_i) p_i``, still strictly increasing in ``p_i``), so
-    a soft chamber behind a stiff orifice stays consistent at the impact step (an explicit or
-    lagged volume, tried during impact-0.4, left the minimum pressure 21 % off the finest step
-    at 2e-4 s; implicit: 0.7 %, ``tests/test_impact_convergence.py``).
 """
 
 from __future__ import annotations
@@ -235,8 +227,7 @@ _W_ML = 10          #: nested: leak flow of the last evaluation [kg/s]
 _W_MT = 11          #: nested: trigger flow of the last evaluation [kg/s]
 _W_MNEW = 12
 _W_VN = 13
-_W_CMIN = 14        #: capacity under the largest tabulated vacuum (chamber compliance) [kg/Pa]
-_N_WK = 15
+_N_WK = 14
 
 _ARROWHEAD_ITER = 8  #: iterations of the arrow-head fast path before the safeguarded fallback
 
@@ -363,9 +354,6 @@ class PneumaticNetwork:
         self._wk = np.zeros((n + 1, _N_WK))           # kernel work arrays (see _W_*)
         self._iw = np.zeros(n, dtype=np.int64)
         self._gauge = np.zeros(n)                      # chamber gauges of the last step [Pa]
-        # chamber compliance (set_compliance): vacuum grid [Pa] and volume change [m^3] per chamber
-        self._dpg = np.zeros(1)
-        self._dv = np.zeros((n, 1))
         self.time = 0.0
         self.last_iterations = 0
 
@@ -617,42 +605,13 @@ class PneumaticNetwork:
             raise CupmechInputError("volume and pressure: must be finite and > 0")
         _rebase_chamber(self._m, self._vol, self._mdot, int(i) + 1, v, p, self.RT)
 
-    def set_compliance(self, dp_grid, volume_ratio) -> None:
-        """Chamber volumes that follow the chamber's own vacuum (a compliant lip).
-
-        The chamber volume in the step is ``V(p) = V_given r_i(p_a - p)`` for ``p < p_a``
-        (``V_given`` the volume passed to :meth:`advance`), the ratio ``r_i`` piecewise linear
-        over ``dp_grid`` [Pa] (increasing, starting at 0) with the values ``volume_ratio[i]``
-        [1] (in (0, 1], 1 at 0 Pa, not increasing), constant beyond the last level. The step
-        stays implicit: it solves ``V(p) p / (R T) = m + h (inflow)``, whose left side still
-        increases strictly with ``p``. ``volume_ratio`` is used by reference: the caller may
-        update it in place before each step (the impact model does, from each cup's
-        compression). ``set_compliance(None, None)`` switches it off.
-        """
-        if dp_grid is None:
-            self._dpg = np.zeros(1)
-            self._dv = np.zeros((self.n, 1))
-            return
-        g = np.asarray(dp_grid, dtype=np.float64)
-        r = volume_ratio
-        if not (isinstance(r, np.ndarray) and r.dtype == np.float64 and r.ndim == 2):
-            raise CupmechInputError("volume_ratio: must be a 2-D float64 array (used by reference)")
-        if g.ndim != 1 or g.shape[0] < 2 or g[0] != 0.0 or np.any(np.diff(g) <= 0.0):
-            raise CupmechInputError("dp_grid: must start at 0 Pa and increase (>= 2 levels)")
-        if r.shape != (self.n, g.shape[0]):
-            raise CupmechInputError(f"volume_ratio: must have the shape ({self.n}, {g.shape[0]})")
-        if not np.all((r > 0.0) & (r <= 1.0)):
-            raise CupmechInputError("volume_ratio: values must be in (0, 1]")
-        self._dpg, self._dv = g, r
-
     def _implicit_euler(self, h, v_new, gaps, leaks, tol, max_iter, v_min):
         """One backward-Euler step of ``h`` [s] to the end-of-step chamber volumes ``v_new``
         [m^3] (1-D float64 arrays of >= n values, as ``gaps`` [m] and ``leaks`` [m^2]; volumes
         floored at ``v_min``): one call of :func:`_step_kernel`, which updates ``_m``, ``_vol``,
         ``_mdot`` and ``_gauge`` in place (nothing is changed if it fails)."""
         it = _step_kernel(self._par, self._m, self._vol, self._mdot, v_new, gaps, leaks, float(h),
-                          float(tol), int(max_iter), float(v_min), self._wk, self._iw, self._gauge,
-                          self._dpg, self._dv)
+                          float(tol), int(max_iter), float(v_min), self._wk, self._iw, self._gauge)
         if it < 0:
             if it == -2:
                 raise CupmechInputError(f"volumes/gaps/leak_areas: need {self.n} values each")
@@ -661,33 +620,6 @@ class PneumaticNetwork:
 
 
 # ================================================================================ step kernels
-@njit
-def _capacity(ci, p, pa, dpg, dvr):
-    """Capacity ``c(p) = V(p) / (R T)`` [kg/Pa] of a chamber with the geometric capacity ``ci``
-    and the volume-ratio row ``dvr`` over ``dpg`` (:meth:`PneumaticNetwork.set_compliance`),
-    and ``dc/dp``; ``(ci, 0)`` without compliance (``dpg`` of length 1) or at/above ambient."""
-    m_ = dpg.shape[0]
-    dp = pa - p
-    if m_ < 2 or dp <= 0.0:
-        return ci, 0.0
-    if dp >= dpg[m_ - 1]:
-        return ci * dvr[m_ - 1], 0.0
-    k = 0
-    while dpg[k + 1] <= dp:
-        k += 1
-    sl = (dvr[k + 1] - dvr[k]) / (dpg[k + 1] - dpg[k])
-    return ci * (dvr[k] + sl * (dp - dpg[k])), -ci * sl
-
-
-@njit
-def _capacity_min(ci, dpg, dvr):
-    """The smallest capacity of :func:`_capacity` (under the largest tabulated vacuum)."""
-    m_ = dpg.shape[0]
-    if m_ < 2:
-        return ci
-    return ci * dvr[m_ - 1]
-
-
 @njit
 def _pump_flow(par, pl):
     """Pump mass outflow [kg/s] at line pressure ``pl`` [Pa] and its derivative [kg/(s Pa)]."""
@@ -734,7 +666,7 @@ def _rebase_chamber(m, vol, mdot, k, volume, pressure, RT):
 
 
 @njit
-def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min, wk, iw, gauge, dpg, dv):
+def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min, wk, iw, gauge):
     """One backward-Euler step of the masses (safeguarded scalar Newton), in place.
 
     With ``c = V_new / (R T)`` the step solves, for the chambers and the line,
@@ -775,10 +707,6 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
         Work arrays (``_W_*``).
     gauge : ndarray (n,)
         Out: chamber gauge pressures [Pa] at the end of the step.
-    dpg, dv : ndarray (m,), (n, m)
-        Chamber compliance (:meth:`PneumaticNetwork.set_compliance`; ``m = 1``: none): the
-        capacities ``c_i`` above become ``c_i(p_i)`` (:func:`_capacity`), the brackets reach up
-        to the old mass over the smallest capacity, and the end-of-step volume is ``V(p_i)``.
 
     Returns
     -------
@@ -799,7 +727,6 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
     two_pi_rh = par[_P_TWO_PI_RH]
     pump_on = par[_P_PUMP] != 0.0
     inner_iter = max_iter if max_iter > 60 else 60
-    comp = dpg.shape[0] > 1
     for i in range(n + 1):
         wk[i, _W_MNEW] = m[i]
     k = 0   # chambers with an open trigger (rows 0..k-1 of wk, indices in iw)
@@ -821,19 +748,16 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
             wk[k, _W_GT] = cdt * (a if a < a_side else a_side)
             wk[k, _W_GL] = gl
             wk[k, _W_P0] = mi / ci
-            wk[k, _W_CMIN] = _capacity_min(ci, dpg, dv[i]) if comp else ci
             k += 1
             continue
         # closed trigger: the chamber sees the atmosphere only (leak, check valve)
         p = mi / ci
-        if p == pa or (gl == 0.0 and (gv == 0.0 or p <= pa) and not comp):
+        if p == pa or (gl == 0.0 and (gv == 0.0 or p <= pa)):
             continue  # no flow: the mass is kept, the pressure follows the volume
-        p, ml, _, _, _, _, it = _solve_chamber(ci, mi, h, 0.0, 0.0, gl, gv, pa, p, tol, inner_iter, dpg, dv[i])
+        p, ml, _, _, _, _, it = _solve_chamber(ci, mi, h, 0.0, 0.0, gl, gv, pa, p, tol, inner_iter)
         its = it if it > its else its
         mm = mi + h * ml
         wk[i + 1, _W_MNEW] = mm if mm > 0.0 else ci * p
-        if comp:
-            wk[i, _W_VN] = _capacity(ci, p, pa, dpg, dv[i])[0] * RT
     # the line with the open chambers: scalar safeguarded Newton on p_L
     c0 = vol[0] / RT
     m0 = m[0]
@@ -852,14 +776,8 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
             lo = a
         if b > hi:
             hi = b
-        if comp:
-            b = wk[j, _W_M] / wk[j, _W_CMIN]
-            if b > hi:
-                hi = b
-    it = _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, _ARROWHEAD_ITER, dpg, dv)
+    it = _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, _ARROWHEAD_ITER)
     if it > 0:
-        if comp:
-            _open_volumes(par, k, iw, wk, dpg, dv)
         _commit(par, m, vol, mdot, wk, h, gauge)
         return it if it > its else its
     for j in range(k):
@@ -872,8 +790,7 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
         ds = 0.0
         for j in range(k):
             r0, r1, r2, r3, r4, r5, r6 = _solve_chamber(wk[j, _W_C], wk[j, _W_M], h, pl, wk[j, _W_GT],
-                                                        wk[j, _W_GL], gv, pa, wk[j, _W_P], tol, inner_iter,
-                                                        dpg, dv[iw[j]])
+                                                        wk[j, _W_GL], gv, pa, wk[j, _W_P], tol, inner_iter)
             wk[j, _W_P] = r0
             wk[j, _W_ML] = r1
             wk[j, _W_MT] = r2
@@ -903,24 +820,12 @@ def _step_kernel(par, m, vol, mdot, v_new, gaps, leaks, h, tol, max_iter, v_min,
     for j in range(k):
         mm = wk[j, _W_M] + h * (wk[j, _W_ML] - wk[j, _W_MT])
         wk[iw[j] + 1, _W_MNEW] = mm if mm > 0.0 else wk[j, _W_C] * wk[j, _W_P]
-    if comp:
-        _open_volumes(par, k, iw, wk, dpg, dv)
     _commit(par, m, vol, mdot, wk, h, gauge)
     return it if it > its else its
 
 
 @njit
-def _open_volumes(par, k, iw, wk, dpg, dv):
-    """End-of-step volumes ``V(p)`` of the ``k`` open-trigger chambers of a compliant step."""
-    RT = par[_P_RT]
-    pa = par[_P_PA]
-    for j in range(k):
-        i = iw[j]
-        wk[i, _W_VN] = _capacity(wk[j, _W_C], wk[j, _W_P], pa, dpg, dv[i])[0] * RT
-
-
-@njit
-def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, dpg, dv):
+def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter):
     """Fast path of the coupled step: plain Newton on the line and the ``k`` open chambers
     together (arrow-head Jacobian, O(k) per iteration).
 
@@ -931,11 +836,9 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, d
     flows of the last evaluation and the iteration count (>= 1) is returned. The start value
     is the predictor ``(m + h mdot) / c`` (the gas masses extrapolated with the previous step's
     mass flows ``mdot``: exact for steady flows; the implicit step itself does not depend on
-    it), clipped to the bracket. With a chamber compliance (``dpg``, ``dv``) the capacities
-    are ``c(p)`` (:func:`_capacity`).
+    it), clipped to the bracket.
     """
     pa = par[_P_PA]
-    comp = dpg.shape[0] > 1
     for j in range(k):
         x = (wk[j, _W_M] + h * mdot[iw[j] + 1]) / wk[j, _W_C]
         wk[j, _W_P] = lo if x < lo else (hi if x > hi else x)
@@ -959,13 +862,8 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, d
             jll += td
             fj = ml - mt
             wk[j, _W_F] = fj
-            if comp:
-                cj, dcj = _capacity(ci, pc, pa, dpg, dv[iw[j]])
-                aj = cj + pc * dcj - h * (ld - tu)
-                rj = cj * pc - wk[j, _W_M] - h * fj
-            else:
-                aj = ci - h * (ld - tu)
-                rj = ci * pc - wk[j, _W_M] - h * fj
+            aj = ci - h * (ld - tu)
+            rj = ci * pc - wk[j, _W_M] - h * fj
             ej = h * td
             wk[j, _W_A] = aj
             wk[j, _W_R] = rj
@@ -1005,23 +903,20 @@ def _arrowhead(par, h, c0, m0, pl, k, iw, wk, mdot, gv, lo, hi, tol, max_iter, d
 
 
 @njit
-def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter, dpg, dvr):
+def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter):
     """Chamber pressure of one backward-Euler step for a given line pressure ``pl``.
 
     Solves ``F(p) = ci p - mi - h (mdot_leak(p) - mdot_trig(p, pl)) = 0`` (strictly
     increasing in ``p``) by Newton's method safeguarded by bisection of the bracket spanned by
     ``mi/ci``, ``pa`` and (trigger open, ``gt > 0``) ``pl``. ``gl``/``gt`` are the leak and
     trigger conductances ``Cd A / sqrt(R T)``; above ``pa`` the leak conductance is at least
-    ``gv`` (the lip check valve). ``p`` is the start value. With a chamber compliance (row
-    ``dvr`` over ``dpg``, :func:`_capacity`; length 1: none) ``ci p`` becomes ``c(p) p`` and
-    the bracket reaches up to ``mi`` over the smallest capacity.
+    ``gv`` (the lip check valve). ``p`` is the start value.
 
     Returns ``(p, mdot_leak, mdot_trig, d mdot_trig/d p, d mdot_trig/d pl, dF/dp, iterations)``
     evaluated at the returned ``p``.
     """
-    comp = dpg.shape[0] > 1
     lo = mi / ci
-    hi = mi / _capacity_min(ci, dpg, dvr) if comp else lo
+    hi = lo
     if pa < lo:
         lo = pa
     elif pa > hi:
@@ -1042,13 +937,8 @@ def _solve_chamber(ci, mi, h, pl, gt, gl, gv, pa, p, tol, max_iter, dpg, dvr):
         ml, _, ld = _orifice_scalar(pa, p, g)
         if gt > 0.0:
             mt, tu, td = _orifice_scalar(p, pl, gt)
-        if comp:
-            c, dc = _capacity(ci, p, pa, dpg, dvr)
-            F = c * p - mi - h * (ml - mt)
-            dF = c + p * dc - h * ld + h * tu
-        else:
-            F = ci * p - mi - h * (ml - mt)
-            dF = ci - h * ld + h * tu
+        F = ci * p - mi - h * (ml - mt)
+        dF = ci - h * ld + h * tu
         if F == 0.0:
             break
         if F > 0.0:

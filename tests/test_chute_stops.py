@@ -47,23 +47,3 @@ def test_closed_form_stop_torque_and_its_reaction(q_rel, v_rel, expected):
     assert F[2] == pytest.approx(expected)
     assert F[2] + F[5] == pytest.approx(0.01)
 
-
-@pytest.mark.parametrize("phi_s_deg, phi_e_deg", [(70, 0.0), (90, -10.0)])
-def test_explicit_stops_reproduce_exudyns_limit_stops(phi_s_deg, phi_e_deg):
-    """Both impacts roll a wheel onto its stop (35.9 and 36.5 deg). Measured (impact-0.18.0): the
-    largest slider angle moves by 0.001 / 0.03 deg, the peak force agrees to 1e-9; the minimum
-    pressure to 1e-9 at 90 deg and 0.2 % at 70 deg, where the perched airframe rocks on its
-    sealed cups until 0.50 s and the two stop laws' round-off differences grow over the lightly
-    damped rocking (with the aligned vacuum share of impact-0.17.0 it came to rest at 0.30 s and
-    agreed to 1e-6)."""
-    kw = dict(phi_s=math.radians(phi_s_deg), dv_ys=0.3, dv_zs=-0.5, phi_e=math.radians(phi_e_deg))
-    model = load_model_params()
-    assert model.solver.reduced_chute_stops == "explicit"
-    implicit = model.model_copy(update={"solver": model.solver.model_copy(update={"reduced_chute_stops": "exudyn"})})
-    ex = simulate_impact("md_gripper.toml", **kw, model=model)
-    im = simulate_impact("md_gripper.toml", **kw, model=implicit)
-    assert (ex.outcome, ex.mode) == (im.outcome, im.mode) == ("success", "held")
-    assert im.slider_angle_max_deg > 35.0                 # the stop is reached
-    assert ex.slider_angle_max_deg == pytest.approx(im.slider_angle_max_deg, abs=0.1)
-    assert ex.peak_normal_force_N == pytest.approx(im.peak_normal_force_N, rel=1e-3)
-    assert ex.min_pressure_Pa == pytest.approx(im.min_pressure_Pa, rel=5e-3)

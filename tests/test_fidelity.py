@@ -161,26 +161,6 @@ def test_full_chamber_is_based_on_its_new_lips_and_sealed_at_their_volume():
     assert min(seen["sealed"]) >= m.cc.v_dead
 
 
-def test_full_does_not_depend_on_the_reduced_chamber_option():
-    """The full model's chambers are its ANCF lips' (and the cone's before they are built):
-    the reduced model's chamber option must not reach it. impact-0.7.0 first built the full
-    model's far chambers with the lip-section cap (10.1 cm^3, the cone is 2.8): a cup coming
-    within reach then dropped to the cone's volume, and the open chamber's pressure pulse
-    turned the airframe by 0.2 deg before the first contact."""
-    import cupmech
-    from cupmech.simulate import simulate_impact
-
-    m = cupmech.load_model_params()
-    out = []
-    for cv in ("cone", "lip_section"):
-        mm = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_volume": cv})})
-        r = simulate_impact("md_gripper.toml", phi_s=0.0, dv_ys=0.6, dv_zs=-0.3, phi_e=math.radians(10.0),
-                            fidelity="full", model=mm, overrides={"model:lip.elements": 4})
-        out.append((r.outcome, r.peak_normal_force_N, r.min_pressure_Pa, r.sim_time_s))
-    assert out[0][0] == out[1][0]
-    assert out[0][1:] == pytest.approx(out[1][1:], rel=1e-9)
-
-
 def _chamber_ripple(result, cup: str, t0: float = 0.02, t1: float = 0.05) -> float:
     """Largest deviation of a cup's chamber volume from its 2 ms running mean over ``t0 .. t1``,
     relative to the volume (a history recorded at every step)."""

@@ -20,13 +20,11 @@ import numpy as np
 import pytest
 
 import cupmech
-from cupmech.design.overrides import override
 from cupmech.model.cup import CupState, cup_constants, evaluate_cup, lip_table
 
 
-def _cup(option):
-    m = override(cupmech.load_model_params(), {"reduced_lip.free_edge_gap": option})
-    return cup_constants(cupmech.load_cup(), m)
+def _cup():
+    return cup_constants(cupmech.load_cup(), cupmech.load_model_params())
 
 
 def _gaps(c, Cy, tilt_deg, dp):
@@ -43,28 +41,22 @@ def _reach(dp):
     return float(np.interp(dp, tab[3], tab[4]))
 
 
-def test_closed_form_default_is_steepened():
-    assert cup_constants(cupmech.load_cup(), cupmech.load_model_params()).free_steep is True
-
-
 @pytest.mark.parametrize("dp", [0.0, 5e3, 10e3])
 def test_closed_form_aligned_free_edge_drops_by_the_reach(dp):
-    rest, steep = _cup("rest"), _cup("steepened")
-    Cy = 6e-3 + rest.tip_offset                  # rest faces 6 mm above the surface
-    g_rest = _gaps(rest, Cy, 0.0, dp)
+    steep = _cup()
+    Cy = 6e-3 + steep.tip_offset                 # rest faces 6 mm above the surface
     g_steep = _gaps(steep, Cy, 0.0, dp)
-    assert g_rest == pytest.approx([6e-3, 6e-3], abs=1e-12)
     assert g_steep == pytest.approx([6e-3 - _reach(dp)] * 2, abs=1e-9)
 
 
 def test_closed_form_tilted_cup_high_edge_only():
-    rest, steep = _cup("rest"), _cup("steepened")
+    steep = _cup()
     tilt, dp = 15.0, 3e3
     # the low (-) edge's rest face 1 mm into the surface, the high (+) edge well above its reach
     a = math.radians(tilt)
-    Cy = -1e-3 + rest.tip_offset + rest.R_tip * math.sin(a)
-    g_rest = _gaps(rest, Cy, tilt, dp)
+    Cy = -1e-3 + steep.tip_offset + steep.R_tip * math.sin(a)
     g_steep = _gaps(steep, Cy, tilt, dp)
-    assert g_rest[1] == g_steep[1] == pytest.approx(-1e-3)        # pressed: its rest face
-    assert g_rest[0] > 5e-3
-    assert 0.5 * _reach(dp) < g_rest[0] - g_steep[0] < 1.2 * _reach(dp)
+    assert g_steep[1] == pytest.approx(-1e-3)                     # pressed: its rest face
+    # the high edge's rest face, 2 R_tip sin(tilt) above the low one's, less the steepening
+    g_rest = -1e-3 + 2.0 * steep.R_tip * math.sin(a)
+    assert 0.5 * _reach(dp) < g_rest - g_steep[0] < 1.2 * _reach(dp)

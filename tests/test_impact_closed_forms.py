@@ -12,10 +12,8 @@ from cupmech.physics.trigger import gap_for_force
 
 @pytest.fixture(scope="module")
 def cc():
-    """The pseudo-rigid lip with its closed-form spring (``model.reduced_lip.law = "prb"``)."""
-    m = cupmech.load_model_params()
-    m = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"law": "prb"})})
-    return cup_constants(cupmech.load_cup(), m)
+    """The reduced cup of the design files."""
+    return cup_constants(cupmech.load_cup(), cupmech.load_model_params())
 
 
 def test_trigger_gap_is_eq1_inverted(cc):
@@ -37,14 +35,6 @@ def test_trigger_axial_stiffness_is_the_eq1_lever():
 def test_lip_geometry_reaches_the_mouth_radius(cc):
     # root radius + free length * sin(cone angle) = D1/2 (ss_cup.toml: free_length derived so)
     assert cc.R_tip == pytest.approx(cupmech.load_cup().radius, rel=2e-3)
-
-
-def test_lip_small_deflection_slope(cc):
-    # d -> 0: alpha - alpha0 = d / (rho sin a0); U' = (K_b + K_h cos^2 a0) (alpha - alpha0)
-    d = 1e-7
-    a0 = cc.alpha0
-    k_expect = (cc.K_b + cc.K_h * math.cos(a0) ** 2) / (cc.rho * math.sin(a0)) ** 2
-    assert lip_normal_force(cc, d) / d == pytest.approx(k_expect, rel=1e-4)
 
 
 def test_hold_check_reproduces_sec_iv_d():

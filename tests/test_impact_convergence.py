@@ -136,21 +136,3 @@ def test_metrics_converge_in_the_newton_tolerance(gripper):
     assert loose.peak_normal_force_N == pytest.approx(tight.peak_normal_force_N, rel=1e-5)
     assert loose.min_pressure_Pa == pytest.approx(tight.min_pressure_Pa, rel=1e-5)
 
-
-def test_metrics_do_not_depend_on_the_jacobians_connector_derivative():
-    """``model.solver.reduced_jacobian``: Newton with the connectors' Jacobian derivative left
-    out of the Jacobian stops at the same residual tolerance, on the same solution (MD-Gripper,
-    whose slider joints carry that term; a stop-reaching and a fast impact)."""
-    from cupmech.design import load_model_params
-
-    model = load_model_params()
-    exact = model.model_copy(update={"solver": model.solver.model_copy(update={"reduced_jacobian": "exact"})})
-    assert model.solver.reduced_jacobian == "no_connector_derivative"
-    for dv_zs, phi_e in ((-0.5, 0.0), (-1.5, 5.0)):
-        kw = dict(phi_s=math.radians(70), dv_ys=0.3, dv_zs=dv_zs, phi_e=math.radians(phi_e))
-        a = simulate_impact("md_gripper.toml", **kw, model=model)
-        b = simulate_impact("md_gripper.toml", **kw, model=exact)
-        assert (a.outcome, a.mode) == (b.outcome, b.mode)
-        assert a.peak_normal_force_N == pytest.approx(b.peak_normal_force_N, rel=1e-5)
-        assert a.min_pressure_Pa == pytest.approx(b.min_pressure_Pa, rel=1e-5)
-        assert a.slider_angle_max_deg == pytest.approx(b.slider_angle_max_deg, rel=1e-5)

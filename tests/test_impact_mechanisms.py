@@ -23,15 +23,10 @@ D = math.radians
 M_REF = 0.945 / 4.0
 
 
-def _prb_model():
-    m = cupmech.load_model_params()
-    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"law": "prb"})})
-
-
 @pytest.fixture(scope="module")
 def cc():
-    """The pseudo-rigid lip with its closed-form spring (law "prb"), contact at the centre line."""
-    return replace(cup_constants(cupmech.load_cup(), _prb_model(), m_ref=M_REF), tip_offset=0.0)
+    """The reduced cup of the design files, contact at the centre line."""
+    return replace(cup_constants(cupmech.load_cup(), cupmech.load_model_params(), m_ref=M_REF), tip_offset=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -48,42 +43,10 @@ def _press(cc, depth, *, x=0.0, vx=0.0, vy=0.0, mu=0.0, st=None, ct=0.0, with_li
     return out, st
 
 
-@pytest.mark.parametrize("depth", [0.4e-3, 0.8e-3, 1.5e-3])
-def test_closed_form_lip_tip_friction_enters_the_lip_equilibrium(cc, depth):
-    """Massless PRB lip: N dty/db + F_t dtx/db = U'(b). An aligned cup sliding along +x at
-    fixed depth: both tips slide, F_t = -mu N; the leading edge (s = +1, whose tip path moves
-    outwards along +x) gets N0 / (1 - mu cot a), the trailing one N0 / (1 + mu cot a), with
-    the link angle a from cos a = cos a0 - depth / rho and N0 the frictionless force."""
-    mu = 0.3
-    n0 = lip_normal_force(cc, depth)
-    a = math.acos(math.cos(cc.alpha0) - depth / cc.rho)
-    k = 1.0 / math.tan(a)
-    (_, _, _, _), st = _press(cc, depth, mu=mu)                  # first touch: anchors
-    (fx, fy, _, fn), _ = _press(cc, depth, x=1e-3, vx=0.0, mu=mu, st=st)   # slid 1 mm
-    expect = n0 / (1.0 - mu * k) + n0 / (1.0 + mu * k)
-    assert fn == pytest.approx(expect, rel=1e-9)
-    assert fx == pytest.approx(-mu * expect, rel=1e-9)
-    assert fn > 2.0 * n0          # friction adds to the normal force (1/(1-x) + 1/(1+x) > 2)
-    # sticking (tiny displacement): the stick force is within the cone and the lip force
-    # changes by -kc F_t on each side: antisymmetric, so the total stays 2 N0
-    (_, _, _, fn_s), _ = _press(cc, depth, x=1e-9, mu=mu, st=_press(cc, depth, mu=mu)[1])
-    assert fn_s == pytest.approx(2.0 * n0, rel=1e-6)
-
-
 def _damping(cc, depth, with_lips=True, v=0.01):
     f_in = _press(cc, depth, vy=-v, with_lips=with_lips)[0][3]
     f_out = _press(cc, depth, vy=+v, with_lips=with_lips)[0][3]
     return (f_in - f_out) / (2.0 * v)
-
-
-def test_closed_form_bottomed_lip_carries_the_pad_damping(cc):
-    """A lip flattened beyond reach is squeezed between holder and surface: the same silicone
-    pad contact as the holder rim, k_rim and c_rim (it was nearly undamped, c_lip only, so a
-    bottomed cup rebounded elastically). Below the stop only the lip's own dashpot acts."""
-    lip_only = lambda d: _damping(cc, d) - _damping(cc, d, with_lips=False)  # noqa: E731
-    assert lip_only(3.0e-3) == pytest.approx(2.0 * cc.c_lip, rel=1e-6)                  # not bottomed
-    assert lip_only(5.2e-3) == pytest.approx(2.0 * (cc.c_lip + cc.c_rim), rel=1e-6)     # bottomed
-    assert cc.c_rim > 5.0 * cc.c_lip
 
 
 @pytest.mark.parametrize("depth", [0.3e-3, 0.8e-3, 1.6e-3])
@@ -290,24 +253,3 @@ def test_mechanism_swing_after_the_thrust_cut_peels_a_lone_rear_cup():
     assert r.perch_time_s is not None and r.perch_time_s < 0.05
     assert r.sim_time_s > r.perch_time_s + 0.1
 
-
-def test_mechanism_a_lost_seal_gets_hold_time_to_reseal():
-    """``model.solver.seal_loss_end`` (impact-0.15.0): an MD-Gripper impact (fidelity set seed 107,
-    #17: 70 deg, dv_zs -1.47, dv_ys -0.40 m/s, phi_e 22.8 deg) whose only sealed cup lets go soon
-    after the perch while the airframe rolls onto the next cup. With ``after_hold`` the run
-    ends at hold_time after the perch, the instant it finds no cup sealed (a peel); with
-    ``continuous`` every loss gets hold_time to re-seal, the airframe rolls on, seals again and
-    comes to rest."""
-    m = cupmech.load_model_params()
-    kw = dict(phi_s=math.radians(70.0), dv_zs=-1.4694139695973394, dv_ys=-0.3968871446796385,
-              phi_e=math.radians(22.757368644994962), fidelity="reduced")
-    runs = {}
-    for rule in ("after_hold", "continuous"):
-        model = m.model_copy(update={"solver": m.solver.model_copy(update={"seal_loss_end": rule})})
-        runs[rule] = simulate_impact("md_gripper.toml", model=model, **kw)
-    old, new = runs["after_hold"], runs["continuous"]
-    hold, h = m.solver.hold_time, m.solver.reduced_step_size
-    assert (old.outcome, old.mode) == ("v_failure", "peel")
-    assert old.sim_time_s - old.perch_time_s == pytest.approx(hold, abs=5 * h)
-    assert new.outcome == "success"
-    assert new.sim_time_s > old.sim_time_s + hold

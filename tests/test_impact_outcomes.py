@@ -174,25 +174,3 @@ def test_airframe_touching_the_surface_is_a_collision_only_before_the_perch():
     lost = dict(perched, sealed_cups_end=[], seal_losses=[(0.4, "rear/neg", -0.4, -0.1)])
     assert classify(ImpactRecord(**lost)) == ("v_failure", "peel")
 
-
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect of the option model.reduced_lip.chamber_pull = 'ancf_growth' (twelfth session): the "
-    "nominal impact ends perched on four sealed cups whose sliders rock by +-2.5 deg at ~10 Hz without "
-    "decaying (also at half the step), so it runs to end_time; the added volume changes with the cup's "
-    "tilt while the suction acts at the mouth centre along the axis, which is not work-consistent; but a "
-    "growth made consistent with the sealed edges' forces in the aligned pull rocks as well (thirteenth "
-    "session, benchmarks/results/variants_v012.md), so the cause is not settled: the trigger, opening on "
-    "the pressed cup and shutting on the lifted one, may pump the rocking too. With the low edge's vacuum "
-    "share of pressure_share = 'seal_first_steep' (the default since impact-0.18.0) it comes to rest"))
-def test_held_at_rest_with_the_pull_growth():
-    """The option's counterpart of :func:`test_held_means_at_rest_on_the_cups`: the nominal
-    impact comes to rest on its cups before ``end_time`` (with the aligned cup's vacuum share,
-    the default before impact-0.18.0, with which the defect was found)."""
-    from cupmech.design import load_model_params
-
-    m = load_model_params()
-    m = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_pull": "ancf_growth",
-                                                                             "pressure_share": "aligned"})})
-    r = simulate_impact("md_gripper.toml", phi_s=D(70), dv_ys=0.3, dv_zs=-0.5, phi_e=0.0, model=m)
-    assert (r.outcome, r.mode) == ("success", "held")
-    assert r.sim_time_s < m.solver.end_time - 1e-9

@@ -522,7 +522,7 @@ def _pressed_point(active: bool, f_n: float, f_t: float, t_end: float):
     sc, mbs = _exu.new_system()
     k = MODEL.contact.stiffness
     nd = mbs.AddNode(NodePoint2D(referenceCoordinates=[0.0, -f_n / k]))      # at its static penetration
-    mbs.AddObject(MassPoint2D(nodeNumber=nd, physicsMass=1e-3))
+    mbs.AddObject(MassPoint2D(nodeNumber=nd, mass=1e-3))
     mk = mbs.AddMarker(MarkerNodePosition(nodeNumber=nd))
     co = add_plane_contact(mbs, mk, Plane(point=(0.0, 0.0), normal=(0.0, 1.0)), stiffness=k,
                            damping=MODEL.contact.damping, mu=SURF.contact.mu,

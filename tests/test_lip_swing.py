@@ -165,19 +165,6 @@ def test_table_is_the_ancf_swing():
     assert z == pytest.approx(0.5 * beta * w, rel=0.1)
 
 
-def test_swing_option_off_gives_a_massless_lip():
-    """``model.reduced_lip.swing = "none"`` (or the PRB law) leaves the lip massless: no mode."""
-    m = cupmech.load_model_params()
-    off = m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"swing": "none"})})
-    c = C.cup_constants(cupmech.load_cup(), off)
-    assert c.sw_omega == 0.0 and not c.sw_c
-    s = np.zeros(C.N_STATE)
-    packed = C.pack_constants(c)[0]
-    for i in range(5):
-        C._lip_swing(packed, s, 0.0, -0.05, 0.0, -1.0, 0.0, -1.0 + 300.0 * i * 2e-4, 0.0, 2e-4)
-    assert not s[C.S_SW_V:].any()
-
-
 def test_broken_swing_is_refused(tmp_path):
     from cupmech.errors import CupmechInputError
 

@@ -185,39 +185,6 @@ def test_convergence_step_size_first_order():
     assert errs[-1] < 200.0          # Pa, at dt = 1.25e-4 s
 
 
-# ----------------------------------------------------------------------------- stiff
-def test_closed_form_compliant_sealed_chamber():
-    """A sealed chamber (trigger closed, no leak) whose volume follows its vacuum,
-    V(p) = V_g r(p_a - p) with r = 1 - k dp (PneumaticNetwork.set_compliance): expanded from
-    V0 at ambient to V_g = 1.5 V0, its mass is kept and the pressure solves the isothermal
-    balance V_g (1 - k (p_a - p)) p = p_a V0, the root of k V_g p^2 + V_g (1 - k p_a) p -
-    p_a V0 = 0; without compliance p = p_a / 1.5. The lip's giving way halves the vacuum here."""
-    des = load_pneumatics()
-    v0 = 2.0e-6
-    net = PneumaticNetwork(des, 1, [v0], pump_on=False)
-    pa = net.pa
-    k = 0.5 / 60e3                       # ratio 0.5 at 60 kPa, linear
-    grid = np.array([0.0, 60e3])
-    ratio = np.array([[1.0, 1.0 - k * 60e3]])
-    net.set_compliance(grid, ratio)
-    m0 = net.masses.copy()
-    vg = 1.5 * v0
-    g = net.advance(1e-4, [vg], [0.0], [0.0], tol=1e-12)
-    a, b, c = k * vg, vg * (1.0 - k * pa), -pa * v0
-    p = (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
-    assert g[0] == pytest.approx(p - pa, rel=1e-6)
-    assert np.array_equal(net.masses, m0)
-    assert net.volumes[0] == pytest.approx(vg * (1.0 - k * (pa - p)), rel=1e-6)
-    rigid = PneumaticNetwork(des, 1, [v0], pump_on=False)
-    g_rigid = rigid.advance(1e-4, [vg], [0.0], [0.0])
-    assert g_rigid[0] == pytest.approx(pa / 1.5 - pa, rel=1e-9)
-    assert 0.4 < g[0] / g_rigid[0] < 0.6
-    with pytest.raises(CupmechInputError, match="dp_grid"):
-        net.set_compliance([0.0, 0.0], ratio)
-    with pytest.raises(CupmechInputError, match="volume_ratio"):
-        net.set_compliance(grid, np.ones((2, 2)))
-
-
 def test_reset_chamber_rebases_one_chamber():
     net = PneumaticNetwork(load_pneumatics(), 2, [2e-6, 3e-6], p_chambers0=[60e3, 70e3])
     net.reset_chamber(1, 4e-6)

@@ -25,18 +25,14 @@ PN = load_pneumatics()
 CUP = load_cup()
 PA = PN.pump.ambient_pressure
 VENT = 2.0 * math.pi * 0.015 * 1e-4
-KERNELS = ("_orifice_scalar", "_solve_chamber", "_pump_flow", "_commit", "_arrowhead", "_step_kernel", "_capacity",
-           "_capacity_min", "_open_volumes")
+KERNELS = ("_orifice_scalar", "_solve_chamber", "_pump_flow", "_commit", "_arrowhead", "_step_kernel")
 
 
-def _run(compliant=False):
-    """A few steps of ``advance`` and ``step`` through mixed states; the record of each step.
-    ``compliant``: the chambers' volumes follow their vacuum (set_compliance)."""
+def _run():
+    """A few steps of ``advance`` and ``step`` through mixed states; the record of each step."""
     net = P.PneumaticNetwork(PN, 3, [3e-6, 4e-6, 2.5e-6], cup=CUP, vent_area=VENT,
                              p_chambers0=[PA, PA - 2e4, PA + 3e4])
     net.settle_line()
-    if compliant:
-        net.set_compliance(np.array([0.0, 1e4, 6e4]), np.array([[1.0, 0.9, 0.6], [1.0, 0.8, 0.5], [1.0, 0.95, 0.9]]))
     out = []
     for i in range(24):
         v = [3e-6 * (1.0 + 0.1 * math.sin(0.4 * i)), 4e-6, 2.5e-6 * (1.0 - 0.01 * i)]
@@ -50,9 +46,8 @@ def _run(compliant=False):
     return out
 
 
-@pytest.mark.parametrize("compliant", [False, True])
-def test_compiled_kernels_equal_python_kernels(monkeypatch, compliant):
-    compiled = _run(compliant)              # compiles (or loads) the kernels first
+def test_compiled_kernels_equal_python_kernels(monkeypatch):
+    compiled = _run()              # compiles (or loads) the kernels first
     nested = []
     solve_py = P._solve_chamber.py_func
 
@@ -64,7 +59,7 @@ def test_compiled_kernels_equal_python_kernels(monkeypatch, compliant):
     for name in KERNELS:
         monkeypatch.setattr(P, name, getattr(P, name).py_func)
     monkeypatch.setattr(P, "_solve_chamber", solve_counted)
-    python = _run(compliant)
+    python = _run()
     assert nested, "the scenario should exercise the safeguarded fallback"
     for (mc, pc, itc), (mp, pp, itp) in zip(compiled, python):
         np.testing.assert_allclose(mc, mp, rtol=1e-12, atol=0.0)

@@ -564,7 +564,7 @@ def test_lip_replay_records_the_full_cup_and_replays_the_reduced_lips(tmp_path):
     assert 10.0 < s["force_N"]["full_mean"] < 30.0 and s["force_N"]["err_rms"] < 3.0
     t0 = files[0].stat().st_mtime_ns
     assert main(["validate", "replay", "--from", str(src), "--cache", str(cache), "--workers", "1",
-                    "--override", "model:reduced_lip.hysteresis=ancf_return"]) == 0
+                    "--override", "model:reduced_lip.pressure_centre=0.6"]) == 0
     assert files[0].stat().st_mtime_ns == t0
 
 

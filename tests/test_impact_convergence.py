@@ -124,8 +124,8 @@ def test_min_pressure_converges(runs):
 def test_metrics_converge_in_the_newton_tolerance(gripper):
     """Convergence in the Newton tolerance (``model.solver.reduced_newton_tolerance``, 1e-6):
     tightening it a hundredfold changes no outcome and moves the peak force and the minimum
-    pressure by far less than the step-size error above (0.5 %, 0.3 %). Measured (ninth
-    session, MD-Gripper, 1.5 m/s at 5 deg): peak 863.0886 N at 1e-6 against 863.0884 N at
+    pressure by far less than the step-size error above (0.5 %, 0.3 %). Measured
+    (MD-Gripper, 1.5 m/s at 5 deg): peak 863.0886 N at 1e-6 against 863.0884 N at
     1e-8 (2e-7); 863.1064 N at 1e-5 .. 1e-3 (2e-5, one iteration per step: caught by the
     1e-5 bound). 2048 stored fidelity-set impacts kept their outcomes when the default went
     from modified Newton at 1e-8 to full Newton at 1e-6."""

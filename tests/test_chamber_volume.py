@@ -45,10 +45,10 @@ def test_closed_form_rest_and_open_volumes(cc):
     """rest_volume: the outer faces on the surface (slab t/2 under the mouth, +12.5 % on the
     cone: the ANCF chamber's excess at rest); open_volume: the cap, a cylinder t/2 + L under the
     mouth, which the section volume of an approaching cup reaches without a jump."""
-    cone = cup_constants(cupmech.load_cup(), _model("cone"), m_ref=0.945 / 4.0)
+    cone = cc.cone_volume(cc.h_l) + cc.v_dead
     slab = math.pi * cc.R_tip**2 * cc.tip_offset
-    assert cc.rest_volume() == pytest.approx(cone.rest_volume() + slab, rel=1e-12)
-    assert cc.open_volume() == pytest.approx(cone.rest_volume() + math.pi * cc.R_tip**2 * (cc.tip_offset + cc.L), rel=1e-12)
+    assert cc.rest_volume() == pytest.approx(cone + slab, rel=1e-12)
+    assert cc.open_volume() == pytest.approx(cone + math.pi * cc.R_tip**2 * (cc.tip_offset + cc.L), rel=1e-12)
     cst = _packed(cc)[0]
     h_cap = cc.tip_offset + cc.L
     assert _section_volume(cst, 0.0, h_cap - 1e-6, 0.0, -1.0, 0.0, 0.0) == pytest.approx(cc.open_volume(), rel=1e-3)

@@ -29,8 +29,7 @@ def _tilted_cup(pressure_centre, dp, tilt_deg=12.0, depth=1.2e-3):
     """One static evaluation of a reduced cup tilted by ``tilt_deg``, its mouth centre ``depth``
     below the first touch of an aligned cup, under the vacuum ``dp`` [Pa], at rest."""
     cup, surface = cupmech.load_cup(), cupmech.load_surface()
-    # the aligned cup's vacuum share (the closed form below reads its pressure length)
-    model = _model(pressure_centre, pressure_share="aligned")
+    model = _model(pressure_centre)
     c = cup_constants(cup, model)
     st = CupState(c.rest_volume())
     st.dp = dp
@@ -51,12 +50,16 @@ def test_closed_form_pressure_centre_moves_only_the_line_of_action(dp):
     assert s0.sealed and s1.sealed
     # expected shift: per edge the vacuum share dp w l(d) of the static force N0(d) + dp w l(d)
     # acts 0.5 l(d) (share / force) inside the edge, towards the axis
-    depth, force, length = (np.asarray(x) for x in lip_table()[:3])
+    from cupmech.model.cup import _packed, _pressure_length
+
+    depth, force, _ = (np.asarray(x) for x in lip_table()[:3])
     uy = nx                                   # the cup's lateral direction u = (-ny, nx)
+    sa0, ca0 = c1.sin_a0, c1.cos_a0
     dm = 0.0
     for k, sg in enumerate((1.0, -1.0)):
         pen = -(cy + sg * c1.R_tip * uy - c1.tip_offset)
-        ell = float(np.interp(pen, depth, length))
+        ey = sa0 * sg * uy + ca0 * ny             # the lip's rest direction, height component
+        ell = float(_pressure_length(*_packed(c1)[:2], ey, max(pen, 0.0)))
         share = dp * c1.w_p * ell
         inset = 0.5 * ell * share / (float(np.interp(pen, depth, force)) + share)
         dm += -sg * inset * s1.fn_edge[k]     # side +1's edge lies at larger x (cos(tilt) > 0)
@@ -76,8 +79,7 @@ def rocked():
     dp = 60e3
     return {"full": sealed_rock_moments(dp, fidelity="full"),
             "reduced": sealed_rock_moments(dp, fidelity="reduced"),
-            "reduced_at_edge": sealed_rock_moments(dp, fidelity="reduced", model=_model(0.0)),
-            "reduced_aligned": sealed_rock_moments(dp, fidelity="reduced", model=_model(0.5, pressure_share="aligned"))}
+            "reduced_at_edge": sealed_rock_moments(dp, fidelity="reduced", model=_model(0.0))}
 
 
 def test_validation_rocking_moment_of_a_sealed_cup_near_the_ancf_lips(rocked):
@@ -86,23 +88,19 @@ def test_validation_rocking_moment_of_a_sealed_cup_near_the_ancf_lips(rocked):
     (its force centroid 12.1-12.9 mm from the axis at 40 kPa, the reduced tip 15.2-16.5 mm).
     With the share at the middle of its strip and the low edge's share by the seal-first table
     (``pressure_share = "seal_first_steep"``, the default since impact-0.18.0) the reduced moment
-    is within 15 % of the ANCF's at 10-25 deg (ratios 1.03, 1.01, 0.92, 0.86), against up to
-    31 % too stiff with the aligned cup's share for the low edge too (1.22, 1.31, 1.17, 1.04: its
-    force rose faster with the tilt) and more with the whole force at the edge; the tilt at which
+    is within 15 % of the ANCF's at 10-25 deg (ratios 1.03, 1.01, 0.92, 0.86), stiffer with the
+    whole force at the edge; the tilt at which
     the high edge opens stays within 5 deg (ANCF 30-35 deg)."""
     full, red, edge = rocked["full"], rocked["reduced"], rocked["reduced_at_edge"]
-    al = rocked["reduced_aligned"]
     fm = dict(zip(full["tilt_deg"], full["moment_Nm"]))
-    dev, dev_aligned = [], []
+    dev = []
     for tilt in (10.0, 15.0, 20.0, 25.0):
         i = red["tilt_deg"].index(tilt)
         ratio = red["moment_Nm"][i] / fm[tilt]
         ratio_edge = edge["moment_Nm"][edge["tilt_deg"].index(tilt)] / fm[tilt]
         dev.append(abs(ratio - 1.0))
-        dev_aligned.append(abs(al["moment_Nm"][al["tilt_deg"].index(tilt)] / fm[tilt] - 1.0))
         assert dev[-1] <= 0.15, (tilt, ratio)
         assert ratio < ratio_edge, (tilt, ratio, ratio_edge)
-    assert max(dev) < max(dev_aligned), (dev, dev_aligned)
 
     def opening(r):
         return next(t for t, s in zip(r["tilt_deg"], r["sealed"]) if not s)

@@ -128,9 +128,9 @@ def _collapse_ratio(depth: float, dp: float, table_) -> float:
     (lip table ``volume_ratio``; 1 without it)."""
     import numpy as np
 
-    vr_d, vr_dp, vr = table_
-    if vr is None:
+    if table_ is None:
         return 1.0
+    vr_d, vr_dp, vr = table_
     col = [float(np.interp(depth, vr_d, vr[m])) for m in range(len(vr_dp))]
     return float(np.interp(dp, vr_dp, col))
 
@@ -210,16 +210,13 @@ def replay(path, overrides=None) -> dict:
     """Replay every cup of one recorded impact (a cache file); returns the comparison samples and openings."""
     import numpy as np
 
-    from cupmech.model.cup import lip_table
-
     z = np.load(path)
     p = json.loads(str(z["point"]))
     key = (p["gripper"], json.dumps(overrides, sort_keys=True))
     if key not in _LIPS:
         _LIPS[key] = _replay_lips(p["gripper"], overrides)
     c, contact = _LIPS[key]
-    tab = lip_table()
-    volume_table = (np.asarray(tab[0]), np.asarray(tab[3]), np.asarray(tab[5]) if tab[5] else None)
+    volume_table = None
     out = {"samples": [], "edges": [], "openings": [], "volumes": [], "tangential": [], "seal_steps": 0,
            "seal_mismatch": 0}
     for cup in z["cups"]:

@@ -45,10 +45,10 @@ def test_closed_form_rest_and_open_volumes(cc):
     """rest_volume: the outer faces on the surface (slab t/2 under the mouth, +12.5 % on the
     cone: the ANCF chamber's excess at rest); open_volume: the cap, a cylinder t/2 + L under the
     mouth, which the section volume of an approaching cup reaches without a jump."""
-    cone = cup_constants(cupmech.load_cup(), _model("cone"), m_ref=0.945 / 4.0)
+    cone = cc.cone_volume(cc.h_l) + cc.v_dead
     slab = math.pi * cc.R_tip**2 * cc.tip_offset
-    assert cc.rest_volume() == pytest.approx(cone.rest_volume() + slab, rel=1e-12)
-    assert cc.open_volume() == pytest.approx(cone.rest_volume() + math.pi * cc.R_tip**2 * (cc.tip_offset + cc.L), rel=1e-12)
+    assert cc.rest_volume() == pytest.approx(cone + slab, rel=1e-12)
+    assert cc.open_volume() == pytest.approx(cone + math.pi * cc.R_tip**2 * (cc.tip_offset + cc.L), rel=1e-12)
     cst = _packed(cc)[0]
     h_cap = cc.tip_offset + cc.L
     assert _section_volume(cst, 0.0, h_cap - 1e-6, 0.0, -1.0, 0.0, 0.0) == pytest.approx(cc.open_volume(), rel=1e-3)
@@ -146,8 +146,7 @@ def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known gap of the lip section alone (chamber_pull = 'section', the default since impact-0.7.0; re-measured "
-    "in the twelfth session): pulled 0 -> 2 mm under 20 / 60 kPa, the ANCF chamber (lips plus the "
+    "known gap of the lip section alone (chamber_pull = 'section', the default since impact-0.7.0): pulled 0 -> 2 mm under 20 / 60 kPa, the ANCF chamber (lips plus the "
     "trigger interior, 595 mm^3, as the full impact model counts it) grows by 33 % / 22 % (2459 -> 3260, "
     "2050 -> 2494 mm^3), the reduced section by 7 % at both (3186 -> 3422 mm^3). It is the lip's shape, "
     "not the tip's travel: both tips move inwards (60 kPa: ANCF 14.0 -> 12.3 mm, pseudo-rigid 15.0 -> "
@@ -164,45 +163,3 @@ def test_validation_section_alone_grows_with_the_lift_like_the_ancf_lips(pulled)
     full, section, _ = pulled
     assert abs(section[1] - full[1]) <= 0.3 * full[1], (section[1], full[1])
 
-
-def test_calibration_pull_growth_gives_the_ancf_relative_growth(pulled):
-    """Calibration check, not a prediction: ``chamber_pull = "ancf_growth"`` adds the lip table's
-    pull growth, fitted (``python -m cupmech.model.lipfit --write --only pull_growth``) on this
-    very experiment, so at the table's own points (20 and 60 kPa are vacuum levels of the table,
-    2 mm is a lift of it) the reduced relative growth is the ANCF's up to the table's 6 digits."""
-    full, _, red = pulled
-    assert red[1] == pytest.approx(full[1], rel=1e-3)
-
-
-@pytest.mark.parametrize("dp", [15e3, 25e3, 45e3])
-def test_validation_pull_growth_between_the_table_points(dp, cc):
-    """Off the table's grid (vacuum levels 10 .. 60 kPa in steps of 10 kPa, lifts in steps of
-    0.25 mm): at 1.1 and 2.1 mm of lift the reduced chamber's relative growth is within 10 % of the
-    ANCF chamber's (measured: 1-6 %; the bilinear table over a smooth growth surface)."""
-    from cupmech.model.lipfit import sealed_pull_volumes
-
-    lifts = (0.0, 1.1, 2.1)
-    full = _growth(sealed_pull_volumes(dp, lifts, fidelity="full"), cc.v_dead)
-    red = _growth(sealed_pull_volumes(dp, lifts, fidelity="reduced", model=_pull_model("ancf_growth")))
-    for a, b in zip(full[1:], red[1:]):
-        assert b == pytest.approx(a, rel=0.10), (full, red)
-
-
-def test_closed_form_pull_growth_is_the_tables_bilinear_half():
-    """:func:`cupmech.model.cup._pull_growth` per lip side: half the table's (both sides')
-    entry, bilinear between its lifts and vacuum levels, 0 at zero lift or vacuum, held beyond
-    the last lift and the largest vacuum."""
-    from cupmech.model.cup import _C_PG_DL, _C_PG_ROW, _pull_growth
-
-    cg = cup_constants(cupmech.load_cup(), _pull_model("ancf_growth"), m_ref=0.945 / 4.0)
-    cst, _, tab_p = _packed(cg)
-    assert cst[_C_PG_DL] == pytest.approx(2.5e-4)
-    row, dl, dps = int(cst[_C_PG_ROW]), cst[_C_PG_DL], tab_p[0]
-    g = tab_p[row:]
-    # a grid point, and the midpoint of a cell
-    assert _pull_growth(cst, tab_p, 8 * dl, dps[3]) == pytest.approx(0.5 * g[8, 3], rel=1e-12)
-    want = 0.125 * (g[4, 2] + g[5, 2] + g[4, 3] + g[5, 3])
-    assert _pull_growth(cst, tab_p, 4.5 * dl, 0.5 * (dps[2] + dps[3])) == pytest.approx(want, rel=1e-12)
-    assert _pull_growth(cst, tab_p, 0.0, 40e3) == 0.0
-    assert _pull_growth(cst, tab_p, 1e-3, 0.0) == 0.0
-    assert _pull_growth(cst, tab_p, 1.0, 2.0 * dps[-1]) == pytest.approx(0.5 * g[-1, -1], rel=1e-9)

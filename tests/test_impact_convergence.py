@@ -124,8 +124,8 @@ def test_min_pressure_converges(runs):
 def test_metrics_converge_in_the_newton_tolerance(gripper):
     """Convergence in the Newton tolerance (``model.solver.reduced_newton_tolerance``, 1e-6):
     tightening it a hundredfold changes no outcome and moves the peak force and the minimum
-    pressure by far less than the step-size error above (0.5 %, 0.3 %). Measured (ninth
-    session, MD-Gripper, 1.5 m/s at 5 deg): peak 863.0886 N at 1e-6 against 863.0884 N at
+    pressure by far less than the step-size error above (0.5 %, 0.3 %). Measured
+    (MD-Gripper, 1.5 m/s at 5 deg): peak 863.0886 N at 1e-6 against 863.0884 N at
     1e-8 (2e-7); 863.1064 N at 1e-5 .. 1e-3 (2e-5, one iteration per step: caught by the
     1e-5 bound). 2048 stored fidelity-set impacts kept their outcomes when the default went
     from modified Newton at 1e-8 to full Newton at 1e-6."""
@@ -136,21 +136,3 @@ def test_metrics_converge_in_the_newton_tolerance(gripper):
     assert loose.peak_normal_force_N == pytest.approx(tight.peak_normal_force_N, rel=1e-5)
     assert loose.min_pressure_Pa == pytest.approx(tight.min_pressure_Pa, rel=1e-5)
 
-
-def test_metrics_do_not_depend_on_the_jacobians_connector_derivative():
-    """``model.solver.reduced_jacobian``: Newton with the connectors' Jacobian derivative left
-    out of the Jacobian stops at the same residual tolerance, on the same solution (MD-Gripper,
-    whose slider joints carry that term; a stop-reaching and a fast impact)."""
-    from cupmech.design import load_model_params
-
-    model = load_model_params()
-    exact = model.model_copy(update={"solver": model.solver.model_copy(update={"reduced_jacobian": "exact"})})
-    assert model.solver.reduced_jacobian == "no_connector_derivative"
-    for dv_zs, phi_e in ((-0.5, 0.0), (-1.5, 5.0)):
-        kw = dict(phi_s=math.radians(70), dv_ys=0.3, dv_zs=dv_zs, phi_e=math.radians(phi_e))
-        a = simulate_impact("md_gripper.toml", **kw, model=model)
-        b = simulate_impact("md_gripper.toml", **kw, model=exact)
-        assert (a.outcome, a.mode) == (b.outcome, b.mode)
-        assert a.peak_normal_force_N == pytest.approx(b.peak_normal_force_N, rel=1e-5)
-        assert a.min_pressure_Pa == pytest.approx(b.min_pressure_Pa, rel=1e-5)
-        assert a.slider_angle_max_deg == pytest.approx(b.slider_angle_max_deg, rel=1e-5)

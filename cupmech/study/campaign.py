@@ -542,7 +542,8 @@ class RateRow(_Rows):
 
 def rate_rows(trials, configurations, targets=()) -> tuple[RateRow, ...]:
     """:class:`RateRow` per configuration (paper counts from each configuration's ``paper`` row)."""
-    from cupmech.study.perch import aggregate, wilson_interval
+    from cupmech.stats import wilson_interval
+    from cupmech.study.perch.statistics import aggregate
 
     confs = [_conf(c) for c in configurations]
     counts = aggregate(trials, [c["key"] for c in confs])
@@ -578,7 +579,7 @@ class GripperComparison(_Rows):
 
 def gripper_comparisons(rates, phi_s_deg: float = 70.0, motions=("forward", "backward")) -> tuple:
     """:class:`GripperComparison` of the MD and Conv rate rows per motion at ``phi_s_deg``."""
-    from cupmech.study.perch import newcombe_interval
+    from cupmech.stats import newcombe_interval
 
     out = []
     for mo in motions:

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 
+from cupmech.stats import wilson_interval as wilson  # the project's one Wilson interval (n = 0: (0, 1))
+
 __all__ = [
     "OUTCOMES", "METRICS", "REQUIRED_AGREEMENT", "wilson", "quantile", "agreement", "confusion",
     "metric_differences", "categories", "summarise", "refinement_rows", "robust_agreement", "summary_grippers",
@@ -29,17 +31,6 @@ METRICS = {
 REQUIRED_AGREEMENT = 0.97
 #: keys of a :func:`summarise` dict that are not grippers
 _NOT_GRIPPERS = ("overall", "disagreements", "categories", "robust", "holdout")
-
-
-def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """Wilson score interval of a proportion ``k/n`` (95 % by default; ``(0, 1)`` for ``n = 0``)."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    den = 1.0 + z * z / n
-    c = (p + z * z / (2 * n)) / den
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, c - h), min(1.0, c + h))
 
 
 def quantile(x, q: float):

@@ -141,6 +141,11 @@ class Disturbance:
 
 
 # ============================================================================ from the study file
+_PARAMS = ("mean", "std", "min", "max", "low", "high", "value")
+#: parameters each distribution needs
+_NEEDS = {"normal": ("mean", "std"), "uniform": ("low", "high"), "fixed": ("value",)}
+
+
 def disturbance_from_file(name: str, d, where: str) -> Disturbance:
     """The :class:`Disturbance` of the file's table ``d`` (``_DistIn``) for target ``name``, validated."""
     if name not in TARGETS:
@@ -150,16 +155,28 @@ def disturbance_from_file(name: str, d, where: str) -> Disturbance:
     if not d.source.strip().lower().startswith(_SRC_PREFIX):
         raise CupmechInputError(f"{where}.source: must start with one of {', '.join(_SRC_PREFIX)} "
                                 f"(where the magnitude comes from), got {d.source!r}")
-    need = {"normal": ("mean", "std"), "uniform": ("low", "high"), "fixed": ("value",)}[d.dist]
+    given = _given_params(d, where)
+    p = {k: getattr(d, k) * f for k in _PARAMS if k in given}
+    _check_ranges(d, p, lo, hi, f, where)
+    return Disturbance(name, d.dist, p, d.unit, f, d.source.strip(), d.applies_to)
+
+
+def _given_params(d, where: str) -> set:
+    """The parameters given in ``d``: every one its distribution needs, no other."""
+    need = _NEEDS[d.dist]
     allowed = set(need) | ({"min", "max"} if d.dist == "normal" else set())
-    given = {k for k in ("mean", "std", "min", "max", "low", "high", "value") if getattr(d, k) is not None}
+    given = {k for k in _PARAMS if getattr(d, k) is not None}
     for k in need:
         if k not in given:
             raise CupmechInputError(f"{where}: dist = {d.dist!r} needs {' and '.join(need)} ({k} missing)")
     extra = sorted(given - allowed)
     if extra:
         raise CupmechInputError(f"{where}.{extra[0]}: not a parameter of dist = {d.dist!r} (allowed: {', '.join(sorted(allowed))})")
-    p = {k: getattr(d, k) * f for k in ("mean", "std", "min", "max", "low", "high", "value") if k in given}
+    return given
+
+
+def _check_ranges(d, p: dict, lo: float, hi: float, f: float, where: str) -> None:
+    """The SI parameters ``p`` lie in the target's range [lo, hi] and form a valid distribution."""
     rng_s = f"[{lo / f:.6g}, {hi / f:.6g}] {d.unit}"
 
     def inside(k):
@@ -185,7 +202,6 @@ def disturbance_from_file(name: str, d, where: str) -> Disturbance:
         inside("high")
     else:
         inside("value")
-    return Disturbance(name, d.dist, p, d.unit, f, d.source.strip(), d.applies_to)
 
 
 def calibrated_disturbances(dists: tuple, path: Path, where: str) -> tuple:

@@ -109,8 +109,7 @@ def _to_paper_sign(lo_deg, hi_deg):
     a, b = phi_e_to_paper(lo_deg), phi_e_to_paper(hi_deg)
     return {"lower_deg": min(a, b), "upper_deg": max(a, b)}
 
+
 def _conf(c) -> dict:
     """A configuration as a dict (:class:`cupmech.study.perch.Configuration` or its ``to_dict()``)."""
     return c.to_dict() if hasattr(c, "to_dict") else dict(c)
-
-

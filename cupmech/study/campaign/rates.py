@@ -204,4 +204,3 @@ def nu_s_spread(trials, configurations, targets=()) -> NuSpread:
                      "model_avg_nu_s": float(v.mean()) if len(v) else None, "paper_avg_nu_s": p})
     return NuSpread(tuple(rows), _pooled_sd((r["motion"], r["model_avg_nu_s"]) for r in rows),
                     _pooled_sd((r["motion"], r["paper_avg_nu_s"]) for r in rows), kind_of(targets, "nu_s_spread"))
-

@@ -147,4 +147,3 @@ def compare_rectangles(rects, md: str = "MD", conv: str = "Conv") -> RectangleCo
         return None
     wm, wc = ((0.0, 0.0) if r is None else (r.height, r.area) for r in (by[md], by[conv]))
     return RectangleComparison(wm[0], wc[0], wm[1], wc[1], wm[0] > wc[0])
-

@@ -100,4 +100,3 @@ def analyse_campaign(trials, configurations, targets=(), trials_scale: int = 1, 
     return Campaign(int(trials_scale), tuple(targets), rates, gripper_comparisons(rates), wins,
                     phi_e_distributions(impacts, confs), rects, compare_rectangles(rects),
                     lost_before_contact(trials, keys), nu_s_spread(trials, confs, targets), impacts, mech)
-

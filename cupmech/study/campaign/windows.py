@@ -163,4 +163,3 @@ def phi_e_distributions(impacts, configurations=None) -> tuple[PhiEDistribution,
                                     int(s.size), q, float(s.mean()) if s.size else None,
                                     tuple(float(v) for v in np.sort(a))))
     return tuple(out)
-

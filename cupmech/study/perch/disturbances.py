@@ -254,5 +254,3 @@ def draw_disturbances(study: PerchStudy, config: Configuration, trial: int) -> d
 def nominal_draws(study: PerchStudy, config: Configuration) -> dict:
     """The undisturbed values [SI] (:attr:`Disturbance.nominal`) of the applicable targets."""
     return {d.name: d.nominal for d in study.disturbances if d.applies(config.motion)}
-
-

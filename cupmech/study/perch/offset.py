@@ -118,5 +118,3 @@ def nominal_block(study: PerchStudy) -> dict:
         e["record"] = nominal_flight(study, c, e["l_zs_used"])
         out[c.key] = e
     return out
-
-

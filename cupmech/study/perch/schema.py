@@ -309,5 +309,3 @@ def si_value(q: _QuantityIn, si: str, lo: float, hi: float, where: str) -> float
         raise CupmechInputError(f"{where}: {q.value:g} {q.unit} is outside the allowed range "
                                 f"[{lo / f:.6g}, {hi / f:.6g}] {q.unit}")
     return v
-
-

@@ -370,4 +370,3 @@ def perch_trial(trial: PerchTrial, **_study_keys) -> dict:
     """Adapter for :func:`cupmech.study.execute.run_point`: the task's ``gripper`` is the
     :class:`PerchTrial`; the other study keys (nominal inputs, for messages) are ignored."""
     return simulate_trial(trial)
-

@@ -4,7 +4,7 @@ Prints the median (and quartiles) over a set of representative impacts for the `
 fidelity and, unless ``--no-full``, the ``full`` (ANCF) model. Exudyn's import and the first
 impact of the process (which loads, or on a new machine compiles, the Numba kernels; reported
 as ``first_impact_ms``) are excluded (one per worker process); each call builds its model from
-the design objects, as study workers do. Target (issue 3): reduced median <= 60 ms on a 2-core
+the design objects, as study workers do. Target: reduced median <= 60 ms on a 2-core
 machine.
 
 ``--baseline DIR`` also runs the same cases with the cupmech package of another checkout

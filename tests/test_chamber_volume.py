@@ -146,7 +146,7 @@ def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "known gap of the lip section alone (chamber_pull = 'section', the default since impact-0.7.0): pulled 0 -> 2 mm under 20 / 60 kPa, the ANCF chamber (lips plus the "
+    "known gap of the lip section alone (chamber_pull = 'section'): pulled 0 -> 2 mm under 20 / 60 kPa, the ANCF chamber (lips plus the "
     "trigger interior, 595 mm^3, as the full impact model counts it) grows by 33 % / 22 % (2459 -> 3260, "
     "2050 -> 2494 mm^3), the reduced section by 7 % at both (3186 -> 3422 mm^3). It is the lip's shape, "
     "not the tip's travel: both tips move inwards (60 kPa: ANCF 14.0 -> 12.3 mm, pseudo-rigid 15.0 -> "

@@ -177,13 +177,12 @@ def test_full_slow_sealed_approach_converges_in_the_step():
     """Conv-Cups and MD-Gripper at 90 deg, dv_zs = -0.2 m/s: the cups seal at first touch with
     their triggers shut, and the rebound pulls them off the surface, so they make passive vacuum.
 
-    With the lips' follower pressure taken at the start of the step (``full_pressure_lead`` 0,
-    impact-0.16.0 and before) at 1e-4 s (the production step up to impact-0.15.0), the ANCF lips
-    and the shut chamber's gas spring ring at ~800 Hz with +-16 % of the volume, and the lip check
-    valve rectifies the ringing into a -30 kPa vacuum that opens the trigger at 60 ms: a numerical
-    success. With the mid-step pressure (impact-0.17.0) the volume rises smoothly (below 2 %
-    ripple) at the production step and at half of it, and the outcomes agree for both grippers
-    (at 5e-5 s with the start-of-step pressure the MD-Gripper was still held, at 2.5e-5 s not)."""
+    With the lips' follower pressure taken at the start of the step (``full_pressure_lead`` 0) at
+    1e-4 s, the ANCF lips and the shut chamber's gas spring ring at ~800 Hz with +-16 % of the
+    volume, and the lip check valve rectifies the ringing into a -30 kPa vacuum that opens the
+    trigger at 60 ms: a numerical success. With the mid-step pressure (``full_pressure_lead``
+    0.5) the volume rises smoothly (below 2 % ripple) at the production step and at half of it,
+    and the outcomes agree for both grippers (docs/validation.md, Model settings)."""
     import cupmech
     from cupmech.simulate import simulate_impact
 
@@ -227,10 +226,8 @@ def test_agreement_reduced_reproduces_full_on_validation_subset():
     """The reduced model reproduces the full model's outcome on >= 97 % of impacts spread over
     (dv_zs, dv_ys, phi_e). Subset: a 16-point Latin hypercube per gripper (the documented
     2 x 64-point run is ``cupmech validate agreement``). With 32 impacts one
-    disagreement already gives 96.9 %, so this asserts that all of them agree; see
-    benchmarks/results/fidelity.md for the measured figures. Fails on impact-0.9.0: 29/32, three
-    MD impacts (as on impact-0.8.0; the benchmark's independent sets, 3 x 128 impacts: 95.8 %,
-    94.0 % on impact-0.8.0)."""
+    disagreement already gives 96.9 %, so this asserts that all of them agree; the measured
+    figures on the larger sets are in docs/validation.md."""
     from cupmech.validate.agreement import pair_rows
     from cupmech.validate.points import GRIPPERS, make_tasks, run_tasks, validation_set
     from cupmech.validate.stats import REQUIRED_AGREEMENT, agreement, summarise

@@ -1,12 +1,11 @@
 """Leak height of a free lip edge under the chamber vacuum (``model.reduced_lip.free_edge_gap``).
 
 A free edge is steepened by the vacuum to its free equilibrium (the ANCF lip's free axial reach,
-lip table ``reach_m``). With ``"steepened"`` (the default since impact-0.12.0) its leak height is that steepened face's; with
-``"rest"`` (impact-0.11) the rest face's, the steepening ignored while the edge cannot reach
-the surface.
+lip table ``reach_m``). With ``"steepened"`` (the model's law) its leak height is that steepened
+face's, not the rest face's.
 
-* ``test_closed_form_*``: an aligned cup hovering above the surface: without vacuum both
-  options give the rest face; under the vacuum ``"steepened"`` lowers the gap by exactly the
+* ``test_closed_form_*``: an aligned cup hovering above the surface: without vacuum the gap is
+  the rest face's; under the vacuum ``"steepened"`` lowers the gap by exactly the
   tabulated free reach (the PRB steepening is fitted to move the tip along the axis by it);
   a tilted cup whose low edge is pressed: the high, free edge's gap drops the same way, the
   pressed edge is untouched.

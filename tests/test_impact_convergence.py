@@ -3,7 +3,7 @@
 The cup, airframe and pneumatic forces are computed once per step in the pre-step (explicit
 coupling) and enter generalized-alpha's equilibrium at the end of the step; they are evaluated
 at the predicted end state ``q + h v`` (``model.solver.load_predictor = 1``), which removes the
-one-step lag of the stiff contacts (holder end stop, rim pads). Since impact-0.6.0 the chamber
+one-step lag of the stiff contacts (holder end stop, rim pads). The chamber
 volume is the lip-section volume (``model.reduced_lip.chamber_volume = "lip_section"``), a
 continuous function of the cup's pose and lip deflections. Measured at the nominal impact
 (phi_e = 5 deg, steps 2e-4 / 1e-4 / 5e-5 / 2.5e-5 s, and 1.25e-5 s outside the test;
@@ -39,7 +39,7 @@ def _gauge_at(r, t):
 
 
 def test_outcome_is_step_independent_at_the_papers_condition():
-    """The paper's condition as issue 3 states it (phi_e = 0): success/held at all four steps
+    """The paper's nominal condition (phi_e = 0): success/held at all four steps
     (and at 1.25e-5 s, measured)."""
     out = {(r.outcome, r.mode) for r in
            (simulate_impact("md_gripper.toml", phi_s=math.radians(70), dv_ys=0.3, dv_zs=-0.5,
@@ -52,9 +52,8 @@ def test_outcome_at_phi_e_5_is_held_at_the_finer_steps(runs):
 
 
 def test_outcome_at_phi_e_5_is_held_at_the_production_step(runs):
-    # impact-0.8.0 ended this run at 0.25 s with the wheel still rolling and read the outcome
-    # from that moving end state (peel at 2e-4 s, held at the finer steps; a strict xfail);
-    # since impact-0.9.0 the dynamic phase lasts until the system is at rest (0.6 s at most)
+    # the dynamic phase lasts until the system is at rest (0.6 s at most): read from a moving
+    # end state, with the wheel still rolling, this outcome depended on the step
     assert (runs[0].outcome, runs[0].mode) == ("success", "held")
 
 
@@ -74,10 +73,9 @@ def test_peak_force_converges(runs):
 
 
 def test_end_of_step_predictor_removes_the_one_step_lag(runs):
-    """The same impact with the loads evaluated at the start state (load_predictor = 0, as
-    before impact-0.6.0): the stiff stop's force lags one step and the production step's peak
-    force is off by 4.6 % (12 % with the cone chamber of impact-0.5), against 0.5 % with the
-    predictor (finest step as reference)."""
+    """The same impact with the loads evaluated at the start state (load_predictor = 0): the
+    stiff stop's force lags one step and the production step's peak force is off by 4.6 %,
+    against 0.5 % with the predictor (finest step as reference)."""
     import cupmech
 
     m = cupmech.load_model_params()

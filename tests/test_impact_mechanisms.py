@@ -200,9 +200,7 @@ def test_mechanism_normal_force_rolls_the_wheel_to_the_nearer_cup():
     x = r_w sin(tau) - R cos(tau) from the pivot's vertical: for tau < atan(R/r_w) = 12.9 deg
     the normal force there rolls the wheel towards alignment of this cup, beyond it towards the
     neighbouring cup (at tau - alpha_w), which then seals. Measured 10 ms after the first
-    contact: -0.12 deg at 8 deg and +0.04 deg at 17 deg (the full ANCF model: -0.116 / +0.054;
-    with the pad damping on the lip before impact-0.6.0 the reduced wheel rolled 5x faster,
-    -0.64 / +0.20)."""
+    contact: -0.12 deg at 8 deg and +0.04 deg at 17 deg (the full ANCF model: -0.116 / +0.054)."""
     g = cupmech.load_gripper("md_gripper.toml")
     assert math.degrees(math.atan(cupmech.load_cup().radius / g.wheel.r_w)) == pytest.approx(12.86, abs=0.05)
     d8, _ = _tilt_change(8.0, 0.0)
@@ -231,9 +229,8 @@ def test_regression_wheel_between_two_cups_hands_over():
     ratio = early["slider2:pivot_torque"].abs() / capacity
     assert ratio.median() < 1.0, ratio.tolist()
     assert r.slider_angle_max_deg > 30.0
-    # a cup seals (the final outcome at exactly 15 deg sits on a peel boundary: 13 and 17 deg
-    # hold, 15 deg peels in impact-0.4.0; benchmarks/results/fidelity.md shows how sensitive
-    # such outcomes are to the step and the lip model)
+    # a cup seals (the final outcome at exactly 15 deg sits on a peel boundary, sensitive to
+    # the step and the lip model, so only the seal is asserted)
     assert r.seal_time_s is not None and r.outcome in ("success", "v_failure")
 
 
@@ -242,12 +239,11 @@ def test_mechanism_swing_after_the_thrust_cut_peels_a_lone_rear_cup():
     airframe hangs from it once the thrust is cut: gravity swings it about the cup and tilts
     the cup on its lips until the high edge opens (a sealed cup at 60 kPa holds to ~30-33 deg of
     rocking, tests/test_lip_rocking.py). The post-perch phase is simulated, not judged at a
-    fixed time: before impact-0.9.0 this run ended at 0.25 s, mid-swing, as held. On the free
+    fixed time (at 0.25 s this run is mid-swing and would read as held). On the free
     wheel (150 N/m, no chute friction). The full ANCF model peels too, later: its outline comes
     down onto the surface at 0.28 s (a lean, not a collision: the perch came first) and the cup
-    lets go at 0.42 s; the reduced cup, since impact-0.10.0 as compliant in rocking as the ANCF
-    one within 6-24 %, lets go at 0.23 s, before the lean (impact-0.9.0, with the stiffer
-    rocking of the edge forces at the tips, leaned first and peeled after)."""
+    lets go at 0.42 s; the reduced cup, as compliant in rocking as the ANCF one within 6-24 %,
+    lets go at 0.23 s, before the lean."""
     r = simulate_impact("md_gripper.toml", phi_s=D(70), dv_ys=0.3, dv_zs=-0.5, phi_e=D(20.0), overrides=FREE_WHEEL)
     assert (r.outcome, r.mode) == ("v_failure", "peel"), r.to_dict()
     assert r.perch_time_s is not None and r.perch_time_s < 0.05

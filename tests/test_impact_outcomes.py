@@ -140,7 +140,7 @@ def test_cli_json(capsys):
 
 def test_held_means_at_rest_on_the_cups():
     """``success``/``held`` ends the run once the system has been at rest on its cups for
-    ``hold_time`` (since impact-0.9.0; before, one instant at rest after 0.25 s at most decided).
+    ``hold_time`` continuously (one instant at rest would take a swing's turning point for rest).
     The last ``hold_time`` of the recorded history is at rest, and the run ended before
     ``end_time``."""
     import numpy as np

@@ -87,7 +87,7 @@ def test_validation_rocking_moment_of_a_sealed_cup_near_the_ancf_lips(rocked):
     its axis. The ANCF lips carry the vacuum share spread along the lip from the edge inwards
     (its force centroid 12.1-12.9 mm from the axis at 40 kPa, the reduced tip 15.2-16.5 mm).
     With the share at the middle of its strip and the low edge's share by the seal-first table
-    (``pressure_share = "seal_first_steep"``, the default since impact-0.18.0) the reduced moment
+    (``pressure_share = "seal_first_steep"``) the reduced moment
     is within 15 % of the ANCF's at 10-25 deg (ratios 1.03, 1.01, 0.92, 0.86), stiffer with the
     whole force at the edge; the tilt at which
     the high edge opens stays within 5 deg (ANCF 30-35 deg)."""

@@ -261,7 +261,7 @@ class QuadControl(_Section):
 
     #: "attitude_hold" = the collective thrust of Eq. (16) and the attitude loop holding the
     #: surface's attitude until the stall; "cut_at_perch" = constant thrust, no moment, cut at the
-    #: perch (impact-0.18.0 and before); geometry/quadrotor.toml
+    #: perch; geometry/quadrotor.toml
     contact_thrust: Literal["attitude_hold", "cut_at_perch"] = "cut_at_perch"
     #: with the attitude hold, when the vehicle is stalled: "at_rest" = once perched and at rest
     #: for stall_period, "at_perch" = at the perch (geometry/quadrotor.toml)

@@ -255,9 +255,9 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
     # the lip's own velocity resistance: the silicone's structural damping, the ANCF lip's
     # stiffness-proportional (Rayleigh) beta = 2 zeta_lip / omega_1 (cupmech.model.lip) on the
-    # reduced lip's stiffness, c_lip = beta k_lip. Before impact-0.6.0 it was the pad damping
-    # 2 zeta sqrt(k_lip m_ref) on a quarter of the system mass (2.2 N s/m, ~300x beta k_lip),
-    # which stalled slow approaches that the ANCF lip lets through.
+    # reduced lip's stiffness, c_lip = beta k_lip: so the reduced lip dissipates as the ANCF lip
+    # does (the pad damping 2 zeta sqrt(k_lip m_ref) would be ~300x beta k_lip and stall slow
+    # approaches that the ANCF lip lets through).
     from cupmech.model.lip import lip_section
 
     c_lip = 2.0 * model.lip.damping_ratio / lip_section(cup).first_frequency() * k_lip

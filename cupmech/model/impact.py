@@ -91,8 +91,8 @@ def hold_check(adhesion: float, mu: float, weight: float, phi_s: float) -> bool:
 #: pressure [Pa], trigger gap [m], seal, normal force [N], trigger force [N], edge gaps [m],
 #: tilt [rad], the chamber volume the pneumatics sees [m^3]; the mouth centre in the surface frame [m]; and, for the full model, its ANCF lips'
 #: contact per side (+, -): normal force [N], x-force [N] and moment about the surface frame's
-#: origin [N m] (zero in the reduced model) -- what ``benchmarks/lip_replay.py`` replays the
-#: reduced lips along
+#: origin [N m] (zero in the reduced model) -- what ``cupmech validate replay``
+#: (:mod:`cupmech.validate.replay`) replays the reduced lips along
 _CUP_HISTORY_ROW = (("cx", _cup.S_CX), ("cy", _cup.S_CY),
                     ("lip_fn_pos", _cup.S_EXT_FN0), ("lip_fx_pos", _cup.S_EXT_FX0), ("lip_m0_pos", _cup.S_EXT_M0),
                     ("lip_fn_neg", _cup.S_EXT_FN1), ("lip_fx_neg", _cup.S_EXT_FX1), ("lip_m0_neg", _cup.S_EXT_M1))

@@ -1,4 +1,4 @@
-"""Full-fidelity perch-impact model: ANCF lips on every cup (issue 3, fidelity ``full``).
+"""Full-fidelity perch-impact model: ANCF lips on every cup (fidelity ``full``).
 
 The reference against which the ``reduced`` model of :mod:`cupmech.model.impact` is validated
 (``cupmech validate agreement``, ``tests/test_fidelity.py``). It reuses the reduced
@@ -39,7 +39,7 @@ Numerics (what makes one impact take seconds instead of minutes)
 Physics added to the shared assembly (beyond replacing the lips)
     * the chamber vacuum loads the lips as a follower pressure and the holder carries the
       rest of the suction, so a sealed lip is held on the surface (:meth:`_lip_suction`);
-    * (shared with the reduced model since impact-0.4.0) the holder's end stop
+    * (shared with the reduced model) the holder's end stop
       ``model.contact.holder_stop_depth`` below the surface, where the rim law alone would push
       the lip roots through the surface and fold the clamped ANCF lips.
 
@@ -341,9 +341,8 @@ class FullImpactModel(ImpactModel):
                     # first read-out of freshly built lips, 1.5 mm from the surface and open to
                     # the atmosphere: the chamber is re-based to ambient pressure at the lips'
                     # own volume (which holds the air column down to the surface, up to 4 cm^3
-                    # for a tilted cup). Before impact-0.5.1 the volume entered relative to this
-                    # read-out, shifted to the reduced cone's rest volume: sealed chambers then
-                    # ran at a third of their volume, and their pressure swung with the lips.
+                    # for a tilted cup), so a sealed chamber runs at its true volume and its
+                    # pressure follows the lips.
                     self.pneu.net.reset_chamber(j, float(vol[k]))
                     self._vol_based.add(j)
         cup_lip_readouts(out, self._cup_rows, self.cc.v_dead, self._S)

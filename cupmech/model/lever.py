@@ -1,4 +1,4 @@
-r"""Trigger-cup lever of the SS-Cup in Exudyn (issue 3, model 1; paper Sec. II-A, Eq. 1).
+r"""Trigger-cup lever of the SS-Cup in Exudyn (paper Sec. II-A, Eq. 1).
 
 Model
 -----

@@ -1,4 +1,4 @@
-r"""Outer-cup lip of the SS-Cup as a flexible ANCF beam in the section plane (issue 3, model 2).
+r"""Outer-cup lip of the SS-Cup as a flexible ANCF beam in the section plane.
 
 Model
 -----
@@ -298,8 +298,8 @@ def update_contact_states(x, v, plane_point, plane_normal, plane_velocity, flags
     * a point coming into contact sticks at its current tangential position, unless its stick
       force there, the damper's ``d_t v_t`` (the anchor at the point), already exceeds ``mu F_n``:
       then it starts in slip in the direction of that force's reaction (Coulomb at the first
-      touch too; until impact-0.11.1 a point touching while sliding started in stick, and its
-      damper pushed it sideways by up to 10x the Coulomb limit for that step);
+      touch too: a point touching while sliding and started in stick would have its damper push
+      it sideways by up to 10x the Coulomb limit for that step);
     * stick -> slip when ``|k_t (x_t - x_a) + d_t v_t| > mu F_n``, slipping in the direction
       of that force's reaction (the force is then capped at ``mu F_n``);
     * slip -> stick when ``s v_t < v_stick`` (the point has stopped sliding, or moves against

@@ -181,7 +181,7 @@ def _edge_lip(beta_deg: float, travel, pressure=None, lip_elements: int | None =
 
 def lips_only(c):
     """The reduced cup constants ``c`` with only the lips responding: the trigger and the holder
-    rim and stop kept out of the way (the lip experiments here, ``benchmarks/lip_replay.py``)."""
+    rim and stop kept out of the way (the lip experiments here, :mod:`cupmech.validate.replay`)."""
     from dataclasses import replace
 
     return replace(c, recess=1.0, t_lip=-1.0, stop_depth=1.0)

@@ -1,4 +1,4 @@
-r"""Lumped pneumatics of the shared vacuum line (issue 3, model 3; paper Sec. II-A/C, IV-A).
+r"""Lumped pneumatics of the shared vacuum line (paper Sec. II-A/C, IV-A).
 
 Model
 -----

@@ -154,8 +154,8 @@ def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
     "peels up as the holder lifts, while the pseudo-rigid lip's shape is fixed by the pose (its lips "
     "hold 2592 mm^3 against the collapsed ANCF lips' 1455). So the section alone makes too little "
     "passive vacuum when the cup is pulled with its trigger shut (fidelity set seed 3, MD #48: -14.6 "
-    "against -27 kPa); the option chamber_pull = 'ancf_growth' adds the difference (not the default: see "
-    "its note in geometry/model.toml)"))
+    "against -27 kPa); the rejected chamber_pull = 'ancf_growth' added the difference (docs/validation.md, "
+    "Rejected options)"))
 def test_validation_section_alone_grows_with_the_lift_like_the_ancf_lips(pulled):
     """A sealed cup pulled off the surface makes its own vacuum from the growth of its chamber,
     ``p / p0 = V0 / V`` for a shut trigger; tolerance: the relative growth over 2 mm of lift

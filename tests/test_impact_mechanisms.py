@@ -86,7 +86,7 @@ def test_closed_form_vacuum_pulls_a_free_edge_to_the_surface():
     chamber vacuum), taken as the PRB steepening ``rho (cos(a0 + b) - cos a0) = reach`` (at
     most rho (1 - cos a0), the link along the axis; 20 kPa stays below). With
     ``model.reduced_lip.sealed_edge = "free_reach"`` (the default) the
-    pressure share falls linearly to 0 at that reach; ``"ancf_pull"`` is tests/test_lip_release.py."""
+    pressure share falls linearly to 0 at that reach."""
     from cupmech.design.overrides import override
     from cupmech.model.cup import _interp
 

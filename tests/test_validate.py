@@ -597,6 +597,7 @@ def test_cli_replay_of_a_recorded_aligned_sealed_cup(tmp_path, capsys):
     assert s["force_N"]["full_mean"] == pytest.approx(10.0) and s["moment_Nmm"]["full_abs_mean"] == pytest.approx(200.0)
     assert s["moment_Nmm"]["err_mean"] == pytest.approx(-200.0)
     assert s["chamber"]["growth_ratio_p10_50_90"] == pytest.approx([1.0, 1.0, 1.0])
+    assert set(s["chamber"]) == {"volume_ratio_p10_50_90", "growth_ratio_p10_50_90", "n"}
     assert d["openings"] == [] and f.stat().st_mtime_ns == t0 and sorted(cache.iterdir()) == [f]
     assert "- impacts 1, compared steps 49" in (tmp_path / "replay.md").read_text()
     assert main(["validate", "replay", "--from", str(src), "--cache", str(cache), "--override", "reduced_lip.x=1"]) == 2

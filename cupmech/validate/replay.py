@@ -18,11 +18,9 @@ driven along each recorded trajectory with the recorded vacuum, and compared ste
   of them opens);
 * the chamber: the replayed reduced chamber volume over the full model's (ANCF lips plus the
   trigger cup) while both are sealed, and each one's growth since the seal closed (a shut
-  chamber's passive vacuum follows ``p V = const``); beside it the same with the reduced
-  volume times the ANCF lips' static collapse under the vacuum (lip table ``volume_ratio`` at
-  the cup's compression and the recorded vacuum).
+  chamber's passive vacuum follows ``p V = const``).
 
-The replay carries the reduced lip's own state (friction anchors, return branch, swing), so an
+The replay carries the reduced lip's own state (friction anchors, swing), so an
 early opening is one that the reduced lip makes on the full model's motion -- not a
 consequence of a different trajectory. Variants of the reduced lip are replayed with
 ``model:reduced_lip.KEY=VALUE`` overrides on the same recorded trajectories (the cache) in
@@ -123,18 +121,6 @@ def _replay_lips(gripper: str, overrides):
     return c, (surf.contact.mu, model.contact.stiffness, model.contact.damping, surf.contact.roughness_gap)
 
 
-def _collapse_ratio(depth: float, dp: float, table_) -> float:
-    """The ANCF lips' static volume ratio at the compression ``depth`` [m] and vacuum ``dp`` [Pa]
-    (lip table ``volume_ratio``; 1 without it)."""
-    import numpy as np
-
-    if table_ is None:
-        return 1.0
-    vr_d, vr_dp, vr = table_
-    col = [float(np.interp(depth, vr_d, vr[m])) for m in range(len(vr_dp))]
-    return float(np.interp(dp, vr_dp, col))
-
-
 def _edge_sample(tilt, cx, fn_p, fn_m, m0_p, m0_m, s, C) -> tuple:
     """``(tilt [deg], low edge (F_full, arm_full, F_red, arm_red), high edge (...))``; lever arms
     about the cup axis [m]. The full model's side +1 is the reduced edge 0."""
@@ -146,7 +132,7 @@ def _edge_sample(tilt, cx, fn_p, fn_m, m0_p, m0_m, s, C) -> tuple:
     return (abs(math.degrees(tilt)), *lo, *hi)
 
 
-def _replay_cup(cup, B, t, c, contact, volume_table, out: dict, point_key: str) -> None:
+def _replay_cup(cup, B, t, c, contact, out: dict, point_key: str) -> None:
     """Drive the reduced lips ``c`` along one recorded cup ``B`` (columns :data:`KEYS`) and add the
     comparison samples, seal counts and first openings to ``out``."""
     from cupmech.model import cup as C
@@ -180,9 +166,7 @@ def _replay_cup(cup, B, t, c, contact, volume_table, out: dict, point_key: str) 
         if on_f and st.sealed and vol[i] > 0.0:
             if v_seal is None:
                 v_seal = (st.volume, vol[i])
-            r = _collapse_ratio(s[C.S_DEPTH], dp, volume_table)
-            out["volumes"].append((st.volume / vol[i], (st.volume / v_seal[0]) / (vol[i] / v_seal[1]),
-                                   r * st.volume / vol[i]))
+            out["volumes"].append((st.volume / vol[i], (st.volume / v_seal[0]) / (vol[i] / v_seal[1])))
         elif not sealed[i]:
             v_seal = None
         if on_f:
@@ -216,11 +200,10 @@ def replay(path, overrides=None) -> dict:
     if key not in _LIPS:
         _LIPS[key] = _replay_lips(p["gripper"], overrides)
     c, contact = _LIPS[key]
-    volume_table = None
     out = {"samples": [], "edges": [], "openings": [], "volumes": [], "tangential": [], "seal_steps": 0,
            "seal_mismatch": 0}
     for cup in z["cups"]:
-        _replay_cup(cup, z[f"c_{cup}"], z["t"], c, contact, volume_table, out, _key(p))
+        _replay_cup(cup, z[f"c_{cup}"], z["t"], c, contact, out, _key(p))
     return out
 
 
@@ -309,10 +292,10 @@ def summarize(results) -> dict:
     if len(T):
         out["tangential_N"] = _tangential(T)
     out["edges_by_tilt"] = _edge_bands(E)
-    V = _stack(results, "volumes", 3)
+    V = _stack(results, "volumes", 2)
     if len(V):
         out["chamber"] = {"volume_ratio_p10_50_90": _p10_50_90(V[:, 0]), "growth_ratio_p10_50_90": _p10_50_90(V[:, 1]),
-                          "collapsed_volume_ratio_p10_50_90": _p10_50_90(V[:, 2]), "n": int(len(V))}
+                          "n": int(len(V))}
     return out
 
 
@@ -341,8 +324,7 @@ def _text_chamber_edges(s: dict) -> list:
     if "chamber" in s:
         v, g = s["chamber"]["volume_ratio_p10_50_90"], s["chamber"]["growth_ratio_p10_50_90"]
         lines.append(f"- chamber while both sealed: volume reduced/full {v[1]:.2f} (10-90 %: {v[0]:.2f}-{v[2]:.2f}); "
-                     f"growth since the seal closed, reduced/full {g[1]:.2f} ({g[0]:.2f}-{g[2]:.2f}); with the ANCF "
-                     f"lips' static collapse under the vacuum {s['chamber']['collapsed_volume_ratio_p10_50_90'][1]:.2f}")
+                     f"growth since the seal closed, reduced/full {g[1]:.2f} ({g[0]:.2f}-{g[2]:.2f})")
     for b in s["edges_by_tilt"]:
         lo, hi = b["low"], b["high"]
         lines.append(f"- tilt {b['tilt_deg'][0]}-{b['tilt_deg'][1]} deg ({b['n']} steps): low edge "

@@ -61,7 +61,8 @@ def test_every_compiled_module_is_in_the_cache_key():
     from cupmech.model import _jit
 
     here = Path(_jit.__file__).parent
-    users = {p.name for p in here.glob("*.py") if "@njit" in p.read_text() or p.name == "_jit.py"}
+    users = {p.relative_to(here).as_posix() for p in here.rglob("*.py")
+             if "@njit" in p.read_text() or p.name == "_jit.py" or p.parent.name == "cup"}
     assert users <= set(_jit.KERNEL_MODULES)
 
 
@@ -70,7 +71,7 @@ def test_cache_with_a_stale_stamp_is_emptied(tmp_path, monkeypatch):
 
     monkeypatch.setattr(_jit, "_checked", set())
     kept = tmp_path / "other.f-1.py311.nbi"
-    stale = [tmp_path / "cup._evaluate-1.py311.nbi", tmp_path / "impact.prestep_kernel-2.py311.1.nbc"]
+    stale = [tmp_path / "evaluate._evaluate-1.py311.nbi", tmp_path / "impact.prestep_kernel-2.py311.1.nbc"]
     for f in stale + [kept]:
         f.write_text("x")
     (tmp_path / _jit._STAMP).write_text("0" * 64)

@@ -381,7 +381,7 @@ class ModelSolver(_Section):
 
 
 class ModelReducedLip(_Section):
-    """The reduced (pseudo-rigid) lip's law (cupmech/model/cup.py; geometry/model.toml): the
+    """The reduced (pseudo-rigid) lip's law (cupmech/model/cup/; geometry/model.toml): the
     full model's ANCF lip tabulated (``table`` in data/), the chamber of the lip section, the
     free lip's swing mode, the aligned cup's edge force at every angle, no friction hysteresis,
     a sealed edge held by the free lip's reach, the aligned pressure length scaled for lips

@@ -13,8 +13,8 @@ later processes load it (< 1 s with the imports). Where the package directory is
 ``NUMBA_CACHE_DIR`` to a writable one, or every process compiles again.
 
 Numba keys a cached kernel on its own source file only: a cached caller (``prestep_kernel`` in
-``impact.py``) is *not* recompiled when a callee in another module (``cup.py``,
-``pneumatics.py``) changes, and would silently run the old callee. So the cache is keyed here on
+``impact.py``) is *not* recompiled when a callee in another module (``cup/evaluate.py``,
+``pneumatics.py``) or a slot index it reads (``cup/slots.py``) changes, and would silently run the old callee. So the cache is keyed here on
 a SHA-256 of all kernel modules (:data:`KERNEL_MODULES`): at the first decoration in a process,
 before any kernel has run, a cache whose stamp does not match the sources is emptied and
 restamped (tests/test_jit.py).
@@ -29,7 +29,11 @@ import os
 __all__ = ["njit", "JIT_ENABLED", "KERNEL_MODULES", "kernel_source_hash"]
 
 #: the modules (in this package directory) whose functions are compiled by :func:`njit`
-KERNEL_MODULES = ("cup.py", "pneumatics.py", "impact.py", "impact_full.py", "lip_loads.py", "_jit.py")
+#: (paths relative to it; every module of the cup package, whose slot indices are compiled in)
+KERNEL_MODULES = ("cup/__init__.py", "cup/slots.py", "cup/packing.py", "cup/table.py", "cup/chamber.py",
+                  "cup/contact.py", "cup/lips.py", "cup/swing.py", "cup/constants.py", "cup/state.py",
+                  "cup/evaluate.py", "cup/step.py", "airframe.py", "pneumatics.py", "impact.py",
+                  "impact_full.py", "lip_loads.py", "_jit.py")
 
 _STAMP = "cupmech-kernels.sha256"
 _checked: set = set()
@@ -77,7 +81,7 @@ def _validate_cache(cache_path: str) -> None:
         pass
     try:
         for name in KERNEL_MODULES:
-            stem = os.path.splitext(name)[0]
+            stem = os.path.splitext(os.path.basename(name))[0]
             for ext in ("nbi", "nbc"):
                 for old in glob.glob(os.path.join(cache_path, f"{stem}.*.{ext}")):
                     os.remove(old)

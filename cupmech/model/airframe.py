@@ -21,7 +21,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["AirframeHandle", "AttitudeHold", "add_airframe", "gravity_in_surface_frame", "outline_points"]
+from cupmech.model._jit import njit
+from cupmech.model.cup.contact import _friction
+from cupmech.model.cup.slots import (B_C, B_FX, B_FY, B_M, B_OM, B_S, B_VX, B_VY, B_X, B_Y, P_C_AIR, P_CN,
+                                     P_K_AIR, P_KT, P_MU, P_OUT_REACH)
+
+__all__ = ["AirframeHandle", "AttitudeHold", "add_airframe", "gravity_in_surface_frame", "outline_points",
+           "outline_contact"]
 
 
 def gravity_in_surface_frame(phi_s: float, g: float) -> tuple[float, float]:
@@ -141,3 +147,38 @@ class AttitudeHold:
         """Stop the motors (Sec. IV-B: "the quadrotor is stalled if its height doesn't change
         for a period"); the lifts decay with the motor lag."""
         self.running = False
+
+
+@njit
+def outline_contact(B, prm, outline, O):
+    """Contact of the airframe outline with the surface (kernel of the impact pre-step, after
+    the cups' suction): the outline points ``outline`` (airframe frame) that penetrate the
+    surface get a penalty force (``prm[P_K_AIR]``, ``prm[P_C_AIR]``) with stick-spring friction
+    (anchors in ``O``) on the airframe's body row ``B[0]``. Returns the outline's normal force
+    [N]."""
+    a = B[0]
+    c, sn = a[B_C], a[B_S]
+    f_air = 0.0
+    if a[B_Y] < prm[P_OUT_REACH]:
+        mu, kt = prm[P_MU], prm[P_KT]
+        ct = prm[P_CN]
+        k_air, c_air = prm[P_K_AIR], prm[P_C_AIR]
+        for i in range(outline.shape[0]):
+            px, py = outline[i, 0], outline[i, 1]
+            ry = sn * px + c * py
+            y = a[B_Y] + ry
+            if y < 0.0:
+                rx = c * px - sn * py
+                vx = a[B_VX] - a[B_OM] * ry
+                vy = a[B_VY] + a[B_OM] * rx
+                fn = -k_air * y - c_air * vy
+                if fn < 0.0:
+                    fn = 0.0
+                ft = _friction(O[i], 0, a[B_X] + rx, vx, fn, mu, kt, ct)
+                a[B_FX] += ft
+                a[B_FY] += fn
+                a[B_M] += rx * fn - ry * ft
+                f_air += fn
+            else:
+                O[i, 1] = 0.0
+    return f_air

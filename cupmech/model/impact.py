@@ -21,8 +21,9 @@ with the predictor the outcome at 2e-4 s agrees with 5e-5 s on 128 of 128 fideli
 without) and the peak force and the minimum pressure are within 1 % of the converged values;
 quantities driven by the trigger gap converge at first order. The
 pre-step is one compiled kernel over float64 arrays (:func:`prestep_kernel`: the cups'
-contacts of :func:`cupmech.model.cup.cups_step`, the pneumatic step, the suction and airframe
-outline of :func:`cupmech.model.cup.suction_and_outline`, the loads vector and the reductions
+contacts of :func:`cupmech.model.cup.cups_step`, the pneumatic step, the suction of
+:func:`cupmech.model.cup.suction`, the airframe outline of
+:func:`cupmech.model.airframe.outline_contact`, the loads vector and the reductions
 the bookkeeping needs; the cups' states are rows of one array, viewed by
 :class:`~cupmech.model.cup.CupState`), the loads handed to Exudyn in one call and a few
 comparisons in Python (the bookkeeping).
@@ -45,25 +46,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from cupmech.model.airframe import AttitudeHold, add_airframe, gravity_in_surface_frame, outline_points
+from cupmech.model.airframe import AttitudeHold, add_airframe, gravity_in_surface_frame, outline_contact, outline_points
 from cupmech.model import cup as _cup
 from cupmech.model.cup import CupState, cup_constants
 from cupmech.model.gripper import add_gripper, gripper_sides
 from cupmech.model._jit import njit
 from cupmech.model import pneumatics as _pn
 
-__all__ = ["ImpactSetup", "ImpactRecord", "ImpactModel", "FullImpactModel", "hold_check", "STANDOFF",
-           "VENT_LIFT"]
+__all__ = ["ImpactSetup", "ImpactRecord", "ImpactModel", "hold_check", "STANDOFF", "VENT_LIFT"]
 
-
-def __getattr__(name):
-    # FullImpactModel lives in cupmech.model.impact_full (it subclasses ImpactModel); re-exported
-    # lazily so that this module's __all__ stays importable without a circular import
-    if name == "FullImpactModel":
-        from cupmech.model.impact_full import FullImpactModel
-
-        return FullImpactModel
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: initial clearance of the lowest point of the system above the surface [m]
 STANDOFF = 1.0e-3
@@ -192,8 +183,8 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks,
     :meth:`~cupmech.model.pneumatics.PneumaticNetwork.reset_chamber`); one backward-Euler step
     of ``dt`` [s] of the network whose arrays are ``pn_*`` (as
     :meth:`~cupmech.model.pneumatics.PneumaticNetwork.advance`, skipped when ``dt <= 0``: the
-    gauges ``pn_gauge`` stay); the suction and the airframe outline of
-    :func:`cupmech.model.cup.suction_and_outline`; the chute end stops of ``stops`` (per body
+    gauges ``pn_gauge`` stay); the suction (:func:`cupmech.model.cup.suction`) and the airframe
+    outline (:func:`cupmech.model.airframe.outline_contact`); the chute end stops of ``stops`` (per body
     row ``k, c, lower, upper``: the torque ``k (q - s) + c v`` of the slider angle ``q``
     relative to the airframe beyond a stop ``s``, its rate ``v``; Exudyn's
     CoordinateSpringDamperExt law, at the predicted end state; into column 4); the bodies'
@@ -222,7 +213,8 @@ def prestep_kernel(q, v, B, G, S, cst, tab_d, tab_p, prm, vols, gaps, leaks,
             return 3
         if it < 0:
             return 2
-    f_air = _cup.suction_and_outline(B, G, S, cst, prm, pn_gauge, outline, O)
+    _cup.suction(B, G, S, cst, pn_gauge)
+    f_air = outline_contact(B, prm, outline, O)
     chute_stops(B, stops)
     loads_vector(B, stops, F)
     area = cst[_cup._C_MOUTH]
@@ -460,7 +452,7 @@ class ImpactModel:
         self.pneu = self._make_pneumatics(v0)
         n = len(self.cups)
         self._vols, self._gaps, self._leaks = np.zeros(n), np.zeros(n), np.zeros(n)
-        # the step kernels' arrays (cupmech.model.cup.cups_step / suction_and_outline)
+        # the step kernels' arrays (cupmech.model.cup.cups_step / suction, airframe.outline_contact)
         self._cst, self._tab_d, self._tab_p = _cup.pack_constants(self.cc)
         B = self._B = np.zeros((len(bodies), _cup.N_BODY))
         for i, b in enumerate(bodies):

@@ -75,7 +75,7 @@ Active-set contact (``add_ancf_lip(..., active_set=True)``, used by the full imp
     so that the force is continuous -- and Exudyn repeats the step while they change
     (discontinuous iteration). A consistent set gives the law above with exact Coulomb friction
     (stick spring ``k_t = k_c``, ``d_t = d_c`` as the reduced model's friction contacts,
-    ``cupmech.model.cup._friction``) instead of the regularised one; this also holds a
+    ``cupmech.model.cup.contact._friction``) instead of the regularised one; this also holds a
     perched cup without the creep ``v ~ v_reg F_t/(mu F_n)`` of regularised friction.
 
 Contract used by the assembly (``cupmech/model/impact.py``)

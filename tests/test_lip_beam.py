@@ -19,9 +19,10 @@ pytest.importorskip("exudyn")
 from cupmech.design import load_cup, load_model_params, load_surface  # noqa: E402
 from cupmech.errors import CupmechInputError  # noqa: E402
 from cupmech.model import _exu  # noqa: E402
-from cupmech.model.lip import (  # noqa: E402
-    Plane, add_ancf_lip, elastica_tip, euler_bernoulli_tip_deflection, lip_mount, lip_section,
-    plane_contact_force, static_cantilever_tip, winkler_cantilever_tip_deflection,
+from cupmech.model.lip import add_ancf_lip, lip_mount, lip_section, static_cantilever_tip  # noqa: E402
+from cupmech.model.lip_contact import Plane, plane_contact_force  # noqa: E402
+from cupmech.physics.beam import (  # noqa: E402
+    elastica_tip, euler_bernoulli_tip_deflection, winkler_cantilever_tip_deflection,
 )
 
 CUP = load_cup()

@@ -864,7 +864,8 @@ class LipLoads:
     def update_contact_sets(self, q, v, t) -> int:
         """Active-set update after a Newton solve (in place); returns the number of changes
         (contact changes, and stick/slip changes with :attr:`count_friction`)."""
-        from cupmech.model.lip import _SKIP_GAP, STICK_VELOCITY
+        from cupmech.model.lip import _SKIP_GAP
+        from cupmech.model.lip_contact import STICK_VELOCITY
 
         return int(update_contact_sets(q, v, float(t), self.idx, self.ref, self.con_el, self.con_w, self.pl, self.law,
                                        self.flags, self.slip, self.anchor, self.last_gap, _SKIP_GAP, STICK_VELOCITY,

@@ -4,12 +4,18 @@ mouth's leak area from the edge gaps."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import math
 
 from cupmech.model._jit import njit
 from cupmech.model.cup.packing import _packed
 from cupmech.model.cup.slots import (S_GAP0, _C_COS_A0, _C_H_L, _C_L, _C_MOUTH, _C_R0, _C_RHO,
     _C_R_TIP, _C_SIN_A0, _C_TIP_OFF, _C_V_DEAD)
+
+if TYPE_CHECKING:
+    from cupmech.model.cup.constants import CupConstants
+    from cupmech.model.cup.state import CupState
 
 
 @njit

@@ -5,6 +5,8 @@ face."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import math
 
 from cupmech.model._jit import njit
@@ -13,6 +15,9 @@ from cupmech.model.cup.table import _interp
 from cupmech.model.cup.slots import (_C_ALPHA0, _C_B_MIN, _C_COS_A0, _C_HAS_TDP, _C_H_L, _C_K_B,
     _C_K_H, _C_L, _C_LB_B0, _C_LB_DB, _C_LB_N, _C_LB_ROW, _C_R0, _C_RHO, _C_SIN_A0, _C_TIP_OFF,
     _C_W_P)
+
+if TYPE_CHECKING:
+    from cupmech.model.cup.constants import CupConstants
 
 
 def lip_normal_force(c: CupConstants, depth: float) -> float:

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
 
 from cupmech.model.cup.slots import (_C_ALPHA0, _C_B_MAX, _C_B_MIN, _C_COS_A0, _C_C_LIP, _C_C_RIM,
     _C_C_STOP, _C_C_TRIG, _C_EQ_HC, _C_EQ_K, _C_EQ_RH, _C_EQ_RS, _C_EQ_R_, _C_EQ_r, _C_HAS_TDP,
@@ -10,6 +11,9 @@ from cupmech.model.cup.slots import (_C_ALPHA0, _C_B_MAX, _C_B_MIN, _C_COS_A0, _
     _C_LB_ROW, _C_MOUTH, _C_P_CENTRE, _C_R0, _C_RECESS, _C_RHO, _C_R_TIP, _C_SIN_A0, _C_STOP_D,
     _C_SW_NN, _C_SW_NU, _C_SW_UN, _C_SW_UU, _C_SW_W, _C_SW_Z, _C_TIP_OFF, _C_T_LIP,
     _C_VOL_SECTION, _C_V_DEAD, _C_W_P, _N_C)
+
+if TYPE_CHECKING:
+    from cupmech.model.cup.constants import CupConstants
 
 
 def pack_constants(c: CupConstants):

@@ -1,4 +1,4 @@
-"""The reduced lip's inertial swing (``model.reduced_lip.swing``, :func:`cupmech.model.cup._lip_swing`).
+"""The reduced lip's inertial swing (``model.reduced_lip.swing``, :func:`cupmech.model.cup.swing._lip_swing`).
 
 The pseudo-rigid lip is massless; the ANCF lip is not, and when an impact decelerates its holder
 a free edge swings towards the surface (0.3-0.5 mm at 1500 m/s^2): on the MD-Gripper the

@@ -699,7 +699,7 @@ def write_table(tab: dict, path) -> None:
     """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
     from pathlib import Path
 
-    lines = ["# Edge law of the reduced (pseudo-rigid) lip of cupmech/model/cup.py, model.reduced_lip.law = \"ancf_table\".",
+    lines = ["# Edge law of the reduced (pseudo-rigid) lip of cupmech/model/cup/, model.reduced_lip.law = \"ancf_table\".",
              "# source = fitted: the static characteristic of the full model's ANCF lip (cupmech/model/lip.py), one edge of an",
              "# aligned SS-Cup pressed by a flat surface at 0.02 m/s (active-set contact, friction from surface_glass.toml);",
              "# pressure_length_m = l(depth): the edge carries dp * w * l of the chamber vacuum dp (w = section width), least",

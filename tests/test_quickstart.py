@@ -106,28 +106,27 @@ def test_step3_map_terminal_plan(tmp_path, capsys):
     assert out["feasible"] and out["conditions"]["dv_zs"] == pytest.approx(term["dv_zs"])
 
 
-def test_first_screen_python_example(tmp_path, monkeypatch):
-    """The README's first Python block runs as printed (on the smoke study's velocity sweep)."""
-    code = README[README.index("```python") + 9:README.index("```", README.index("```python") + 9)]
+def _run_readme_block(text: str, name: str, tmp_path, monkeypatch) -> dict:
+    """Run the first Python block of ``text`` in ``tmp_path`` with the smoke study's velocity
+    sweep as ``studies/smoke.toml``; returns its namespace."""
+    code = text[text.index("```python") + 9:text.index("```", text.index("```python") + 9)]
     study = tmp_path / "studies" / "smoke.toml"
     study.parent.mkdir()
-    text = (ROOT / "studies" / "smoke.toml").read_text()
-    study.write_text(text[:text.index('[[sweeps]]\nname = "attitude"')])
+    smoke = (ROOT / "studies" / "smoke.toml").read_text()
+    study.write_text(smoke[:smoke.index('[[sweeps]]\nname = "attitude"')])
     monkeypatch.chdir(tmp_path)
     ns: dict = {}
-    exec(compile(code, "README first screen", "exec"), ns)
+    exec(compile(code, name, "exec"), ns)
+    return ns
+
+
+def test_first_screen_python_example(tmp_path, monkeypatch):
+    """The README's first Python block runs as printed (on the smoke study's velocity sweep)."""
+    ns = _run_readme_block(README, "README first screen", tmp_path, monkeypatch)
     assert (tmp_path / "out" / "smoke" / "summary.json").exists()
     assert ns["r"].outcome in ("success", "v_failure", "a_failure") and len(ns["df"]) > 0
 
 
 def test_step4_python_api(tmp_path, monkeypatch):
-    block = README[README.index("### 4. The Python API"):]
-    code = block[block.index("```python") + 9:block.index("```", block.index("```python") + 9)]
-    study = tmp_path / "studies" / "smoke.toml"
-    study.parent.mkdir()
-    text = (ROOT / "studies" / "smoke.toml").read_text()
-    study.write_text(text[:text.index('[[sweeps]]\nname = "attitude"')])
-    monkeypatch.chdir(tmp_path)
-    ns: dict = {}
-    exec(compile(code, "README step 4", "exec"), ns)
+    ns = _run_readme_block(README[README.index("### 4. The Python API"):], "README step 4", tmp_path, monkeypatch)
     assert ns["res"].status == "found" and ns["r"].outcome in ("success", "v_failure", "a_failure")

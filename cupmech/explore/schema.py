@@ -54,9 +54,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import Field, ValidationError, field_validator
 
 from cupmech.errors import CupmechInputError
+from cupmech.study.schema import _no_bool, _Strict
 
 __all__ = ["OBJECTIVES", "Parameter", "ExploreStudy", "load_explore_study", "parse_explore_study", "with_designs"]
 
@@ -72,16 +73,6 @@ OBJECTIVES = {
     "mass": ("minimize", "g", "gripper mass from its solids"),
 }
 _EXPLORE_KEYS = ("parameters", "campaign", "mass", "sensitivity", "optimise", "verify")
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-def _no_bool(v):
-    if isinstance(v, bool):
-        raise ValueError("expected a number, got a boolean")
-    return v
 
 
 class ParameterIn(_Strict):

@@ -808,4 +808,6 @@ def read_study_file(path: str | Path, what: str = "study file") -> tuple[Path, d
             raw = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise CupmechInputError(f"{p}: invalid TOML: {exc}") from None
+    except OSError as exc:
+        raise CupmechInputError(f"{p}: cannot read the {what} ({exc})") from None
     return p, raw

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from pathlib import Path
 
 from pydantic import ValidationError
@@ -19,7 +18,8 @@ from cupmech.study.perch.disturbances import calibrated_disturbances, disturbanc
 from cupmech.study.perch.schema import (
     DEFAULT_IMPACT, MOTIONS, Configuration, PerchStudy, _PerchFile, _PreIn, si_value,
 )
-from cupmech.study.schema import find_design_file, format_validation, resolve_aux_designs, resolve_callable_spec
+from cupmech.study.schema import (find_design_file, format_validation, read_study_file, resolve_aux_designs,
+                                  resolve_callable_spec)
 
 __all__ = ["parse_perch_study", "load_perch_study"]
 
@@ -295,20 +295,5 @@ def load_perch_study(path: str | Path, calibrated: bool = True) -> PerchStudy:
     """
     if isinstance(path, PerchStudy):
         return path
-    p = Path(path)
-    if not p.is_file():
-        alt = Path(__file__).resolve().parents[3] / "studies" / p.name
-        for c in (alt, alt.with_name(alt.name + ".toml")):
-            if not p.is_absolute() and c.is_file():
-                p = c
-                break
-        else:
-            raise CupmechInputError(f"{path}: study file not found")
-    try:
-        with open(p, "rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise CupmechInputError(f"{p}: invalid TOML: {exc}") from None
-    except OSError as exc:
-        raise CupmechInputError(f"{p}: cannot read the study file ({exc})") from None
+    p, raw = read_study_file(path)
     return parse_perch_study(raw, p, calibrated=calibrated)

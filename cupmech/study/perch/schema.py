@@ -67,9 +67,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
 from cupmech.errors import CupmechInputError
+from cupmech.study.schema import QuantityIn, _no_bool, _Strict
 
 if TYPE_CHECKING:
     from cupmech.study.perch.disturbances import Disturbance
@@ -81,23 +82,8 @@ MOTIONS = ("static", "forward", "backward")
 
 
 # ============================================================================ the file (pydantic)
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-def _no_bool(v):
-    if isinstance(v, bool):
-        raise ValueError("expected a number, got a boolean")
-    return v
-
-
-class _QuantityIn(_Strict):
-    value: float = Field(allow_inf_nan=False)
-    unit: str
-    note: str | None = None
+class _QuantityIn(QuantityIn):
     source: str | None = None
-
-    _b = field_validator("value", mode="before")(_no_bool)
 
 
 class _DistIn(_Strict):

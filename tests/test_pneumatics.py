@@ -1,4 +1,4 @@
-"""Lumped pneumatics (cupmech/model/pneumatics.py).
+"""Lumped pneumatics (cupmech/model/pneumatics/, cupmech/physics/pneumatic_laws.py).
 
 * ``test_closed_form_*``: orifice flow vs the textbook, pump curve;
 * ``test_validation_*``: pump-down to the shut-off vacuum (the calibration target -61.5 kPa of

@@ -1,4 +1,4 @@
-"""The compiled pneumatic step kernels give the pure-Python results (cupmech/model/pneumatics.py).
+"""The compiled pneumatic step kernels give the pure-Python results (cupmech/model/pneumatics/kernels.py).
 
 The step solver of :class:`PneumaticNetwork` is a set of kernels compiled by Numba
 (:mod:`cupmech.model._jit`). Here the same network is run once through the compiled kernels
@@ -18,6 +18,7 @@ import pytest
 from cupmech.design import load_cup, load_pneumatics
 from cupmech.model import _jit
 from cupmech.model import pneumatics as P
+from cupmech.model.pneumatics import kernels as K
 
 pytestmark = pytest.mark.skipif(not _jit.JIT_ENABLED, reason="Numba unavailable or CUPMECH_NO_JIT set")
 
@@ -49,7 +50,7 @@ def _run():
 def test_compiled_kernels_equal_python_kernels(monkeypatch):
     compiled = _run()              # compiles (or loads) the kernels first
     nested = []
-    solve_py = P._solve_chamber.py_func
+    solve_py = K._solve_chamber.py_func
 
     def solve_counted(ci, mi, h, pl, gt, *args):
         if gt > 0.0:                        # an open chamber: only the nested fallback solves it
@@ -57,8 +58,8 @@ def test_compiled_kernels_equal_python_kernels(monkeypatch):
         return solve_py(ci, mi, h, pl, gt, *args)
 
     for name in KERNELS:
-        monkeypatch.setattr(P, name, getattr(P, name).py_func)
-    monkeypatch.setattr(P, "_solve_chamber", solve_counted)
+        monkeypatch.setattr(K, name, getattr(K, name).py_func)
+    monkeypatch.setattr(K, "_solve_chamber", solve_counted)
     python = _run()
     assert nested, "the scenario should exercise the safeguarded fallback"
     for (mc, pc, itc), (mp, pp, itp) in zip(compiled, python):

@@ -2,7 +2,7 @@
 
 The reduced impact model spends its time in a few scalar kernels that run once per time step
 (the cup contacts of :mod:`cupmech.model.cup`, the implicit pneumatic step of
-:mod:`cupmech.model.pneumatics`). They are written once, as plain Python over float64 NumPy
+:mod:`cupmech.model.pneumatics.kernels`). They are written once, as plain Python over float64 NumPy
 arrays and scalars, and compiled by Numba when it is installed (a core dependency). Without
 Numba, or with the environment variable ``CUPMECH_NO_JIT=1``, the very same functions run as
 Python: the results are the same, only slower (tests/test_jit.py checks both).
@@ -14,7 +14,7 @@ later processes load it (< 1 s with the imports). Where the package directory is
 
 Numba keys a cached kernel on its own source file only: a cached caller (``prestep_kernel`` in
 ``impact.py``) is *not* recompiled when a callee in another module (``cup/evaluate.py``,
-``pneumatics.py``) or a slot index it reads (``cup/slots.py``) changes, and would silently run the old callee. So the cache is keyed here on
+``pneumatics/kernels.py``) or a slot index it reads (``cup/slots.py``) changes, and would silently run the old callee. So the cache is keyed here on
 a SHA-256 of all kernel modules (:data:`KERNEL_MODULES`): at the first decoration in a process,
 before any kernel has run, a cache whose stamp does not match the sources is emptied and
 restamped (tests/test_jit.py).
@@ -29,10 +29,12 @@ import os
 __all__ = ["njit", "JIT_ENABLED", "KERNEL_MODULES", "kernel_source_hash"]
 
 #: the modules (in this package directory) whose functions are compiled by :func:`njit`
-#: (paths relative to it; every module of the cup package, whose slot indices are compiled in)
+#: (paths relative to it; every module of the cup package, whose slot indices are compiled in, and
+#: the orifice law whose constants the pneumatic kernels compile in)
 KERNEL_MODULES = ("cup/__init__.py", "cup/slots.py", "cup/packing.py", "cup/table.py", "cup/chamber.py",
                   "cup/contact.py", "cup/lips.py", "cup/swing.py", "cup/constants.py", "cup/state.py",
-                  "cup/evaluate.py", "cup/step.py", "airframe.py", "pneumatics.py", "impact.py",
+                  "cup/evaluate.py", "cup/step.py", "airframe.py", "pneumatics/__init__.py",
+                  "pneumatics/kernels.py", "../physics/pneumatic_laws.py", "impact.py",
                   "impact_full.py", "lip_loads.py", "_jit.py")
 
 _STAMP = "cupmech-kernels.sha256"

@@ -73,3 +73,32 @@ def test_broken_table_is_refused(tmp_path):
         lip_table(str(falling))
     assert math.isfinite(lip_table()[1][-1])
 
+
+
+def test_table_type_reads_named_fields_and_writes_what_it_reads(tmp_path):
+    """:class:`LipTable` reads the shipped file into named fields, and a table written from them
+    reads back to the same arrays (to the file's 6 significant digits)."""
+    import tomllib
+
+    from cupmech.model.cup import LipTable, read_lip_table
+
+    raw = tomllib.loads((data_dir() / "reduced_lip_table.toml").read_text())
+    t = read_lip_table()
+    assert t.depth_m == tuple(raw["depth_m"]) and t.force_N == tuple(raw["force_N"])
+    assert t.reach_m == tuple(raw["reach_m"]) and t.lip_elements == raw["lip_elements"]
+    assert (t.swing.omega_rad_s, t.swing.zeta) == (raw["swing_omega_rad_s"], raw["swing_zeta"])
+    assert lip_table() == (t.depth_m, t.force_N, t.pressure_length_m, t.reach_dp_Pa, t.reach_m)
+    fit = {"depth_m": t.depth_m, "force_N": t.force_N, "pressure_length_m": t.pressure_length_m,
+           "reach_dp_Pa": t.reach_dp_Pa, "reach_m": t.reach_m, "lip_elements": 4, "width_m": t.width_m,
+           "seal_first_angle_rad": t.seal_first_angle_rad,
+           "seal_first_pressure_length_m": t.seal_first_pressure_length_m,
+           "swing": {"omega_rad_s": t.swing.omega_rad_s, "zeta": t.swing.zeta,
+                     "compliance_s2": [t.swing.compliance_s2[:2], t.swing.compliance_s2[2:]],
+                     "accel_m_s2": 1000.0, "fit_rms_m": 1e-6, "omega_lateral_rad_s": 2000.0}}
+    p = tmp_path / "table.toml"
+    LipTable.from_fit(fit).write(p)
+    back = read_lip_table(str(p))
+    for f in ("depth_m", "force_N", "pressure_length_m", "reach_dp_Pa", "reach_m", "seal_first_angle_rad"):
+        assert getattr(back, f) == pytest.approx(getattr(t, f), rel=1e-5, abs=1e-12), f
+    assert back.swing.compliance_s2 == pytest.approx(t.swing.compliance_s2, rel=1e-5)
+    assert "--table table.toml" in back.script

@@ -19,6 +19,9 @@ from __future__ import annotations
 
 import math
 
+# the vacuum levels of the pressure share: the table file's writer states them in its header
+from cupmech.model.cup.table import TABLE_DP
+
 __all__ = ["full_lip_response", "reduced_lip_response", "lip_table_from_full", "swing_from_full",
            "sealed_pull_volumes", "write_table"]
 
@@ -239,7 +242,6 @@ def reduced_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5,
 
 #: depths [mm] of the tabulated characteristic and the vacuum levels [Pa] of its pressure share
 TABLE_DEPTHS_MM = (0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5)
-TABLE_DP = (20e3, 40e3, 60e3)
 #: (tilt [deg], dp [Pa]) cases reported beside the table (checks, not fitted)
 CHECK_CASES = ((10.0, 0.0), (20.0, 0.0), (0.0, 30e3))
 
@@ -678,95 +680,12 @@ def swing_from_full(lip_elements: int = 4, accel: float = SWING_ACCEL, duration:
             "lip_elements": lip_elements, "accel_m_s2": accel}
 
 
-def _write_command(tab: dict, path) -> str:
-    """The command that writes ``path`` (the defaults: 4 elements into ``reduced_lip_table.toml``)."""
-    from pathlib import Path
-
-    cmd = "python -m cupmech.model.lipfit --write"
-    if int(tab["lip_elements"]) != 4:
-        cmd += f" --lip-elements {int(tab['lip_elements'])}"
-    if Path(path).name != "reduced_lip_table.toml":
-        cmd += f" --table {Path(path).name}"
-    return cmd
-
-
-def _arr(xs) -> str:
-    """A TOML array of the table's numbers (6 significant digits)."""
-    return "[" + ", ".join(f"{x:.6g}" for x in xs) + "]"
-
-
 def write_table(tab: dict, path) -> None:
-    """Write the table (``data/reduced_lip_table.toml``: SI arrays with their source)."""
-    from pathlib import Path
+    """Write the fitted table ``tab`` (``data/reduced_lip_table.toml``: SI arrays with their
+    source) through :class:`cupmech.model.cup.table.LipTable`."""
+    from cupmech.model.cup.table import LipTable
 
-    lines = ["# Edge law of the reduced (pseudo-rigid) lip of cupmech/model/cup/, model.reduced_lip.law = \"ancf_table\".",
-             "# source = fitted: the static characteristic of the full model's ANCF lip (cupmech/model/lip.py), one edge of an",
-             "# aligned SS-Cup pressed by a flat surface at 0.02 m/s (active-set contact, friction from surface_glass.toml);",
-             "# pressure_length_m = l(depth): the edge carries dp * w * l of the chamber vacuum dp (w = section width), least",
-             f"# squares over dp = {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa.",
-             (f"# Written by {tab['script']}." if tab.get("script") else
-              "# Written by `python -m cupmech.model.lipfit --write`; rerun it when the lip design or the ANCF lip changes."),
-             'name = "reduced lip edge table"',
-             'source = "fitted"',
-             f'script = "{tab.get("script") or _write_command(tab, path)}"',
-             f"lip_elements = {tab['lip_elements']}",
-             f"width_m = {tab['width_m']:.6g}",
-             f"depth_m = {_arr(tab['depth_m'])}",
-             f"force_N = {_arr(tab['force_N'])}",
-             f"pressure_length_m = {_arr(tab['pressure_length_m'])}",
-             "# free axial reach of an unsupported lip edge under the vacuum (pressure ramped quasi-statically)",
-             f"reach_dp_Pa = {_arr(tab['reach_dp_Pa'])}",
-             f"reach_m = {_arr(tab['reach_m'])}"]
-    if tab.get("seal_first_pressure_length_m"):
-        lines += ["# pressure length of an edge sealed first, then put under the vacuum (the order of a perch), by the angle",
-                  "# at which its lip meets the surface (scales the pressure length of lips steeper than the aligned cup's;",
-                  "# seal_first_pressure_length): one lip side pressed to depth_m without vacuum, then the vacuum ramped through",
-                  f"# {', '.join(f'{x / 1e3:g}' for x in TABLE_DP)} kPa, least squares; one row per angle, one column per depth_m",
-                  "seal_first_angle_rad = [" + ", ".join(f"{x:.15g}" for x in tab["seal_first_angle_rad"]) + "]",
-                  "seal_first_pressure_length_m = [" + ", ".join(_arr(r) for r in tab["seal_first_pressure_length_m"]) + "]"]
-    sw = tab.get("swing")
-    if sw:
-        lines += ["# inertial swing of a free lip edge (model.reduced_lip.swing; swing_from_full): one lip side clamped to a fixed",
-                  f"# holder under a step acceleration load of {sw['accel_m_s2']:g} m/s^2, along the cup axis and along the side's radial",
-                  "# direction; the tip's displacement in the side frame (u_s radial out, n axial towards the mouth) fitted to one",
-                  f"# damped mode (rms {1e6 * sw['fit_rms_m']:.2g} um; the radial experiment's own frequency is "
-                  f"{sw['omega_lateral_rad_s']:.0f} rad/s). compliance[i][j]: static tip",
-                  "# displacement along (u_s, n)[i] per unit acceleration load along (u_s, n)[j]. The lip stiffens with the",
-                  "# amplitude: at 100 / 3000 m/s^2 the fit gives omega 1815 / 2198 rad/s and compliance[1][1] 3.32e-7 / 2.52e-7 s^2",
-                  f"swing_omega_rad_s = {sw['omega_rad_s']:.6g}",
-                  f"swing_zeta = {sw['zeta']:.6g}",
-                  "swing_compliance_s2 = [" + ", ".join(_arr(r) for r in sw["compliance_s2"]) + "]"]
-    if tab.get("fitted_lip"):
-        lines += _fitted_lip_lines(tab["fitted_lip"])
-    lines.append("")
-    Path(path).write_text("\n".join(lines))
-
-
-def _toml_value(v) -> str:
-    """A TOML value of a record entry (numbers, strings, booleans and flat lists of them)."""
-    import json
-
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, (int, float)):
-        return repr(v) if isinstance(v, int) else f"{float(v):.15g}"
-    return json.dumps(str(v))
-
-
-def _fitted_lip_lines(rec: dict) -> list:
-    """The ``[fitted_lip]`` record (cupmech.model.liplaw): the lip the table was fitted to, its
-    fingerprint, the fit's residuals and check, as TOML lines at the end of the table."""
-    lines = ["# the lip this table was fitted to (cupmech.model.liplaw: a design with another lip gets its own fit)",
-             "[fitted_lip]"]
-    lines += [f"{k} = {_toml_value(v)}" for k, v in rec.items() if not isinstance(v, dict)]
-    for k, v in rec.items():
-        if isinstance(v, dict):
-            lines += [f"[fitted_lip.{k}]"] + [f"{_toml_value(kk)} = {_toml_value(vv)}" for kk, vv in v.items()]
-    return lines
-
-
+    LipTable.from_fit(tab).write(path)
 
 
 def main(argv=None):

@@ -92,9 +92,12 @@ from cupmech.model.cup.packing import _packed, pack_constants  # noqa: F401
 from cupmech.model.cup.state import CupState
 from cupmech.model.cup.step import cups_step, suction
 from cupmech.model.cup.swing import _lip_swing  # noqa: F401
-from cupmech.model.cup.table import _interp, _lip_table_cached, lip_seal_first_share, lip_swing, lip_table  # noqa: F401
+from cupmech.model.cup.table import (  # noqa: F401
+    LipSwing, LipTable, _interp, _lip_table_cached, lip_seal_first_share, lip_swing, lip_table, read_lip_table,
+)
 
 __all__ = ["CupConstants", "cup_constants", "CupState", "lip_normal_force", "evaluate_cup", "leak_area",
            "PRB_GAMMA", "PRB_K_THETA", "trigger_axial_stiffness", "free_lip_angle", "pack_constants",
            "cups_step", "suction", "Pose", "Body", "Contact", "lip_table", "lip_swing", "lip_seal_first_share",
+           "LipTable", "LipSwing", "read_lip_table",
            "N_STATE", "N_BODY", "N_PARAM"]

@@ -11,7 +11,7 @@ from cupmech.model.cup.chamber import _cone_volume, _section_volume
 from cupmech.model.cup.contact import _trigger_gap
 from cupmech.model.cup.lips import lip_normal_force
 from cupmech.model.cup.packing import _packed
-from cupmech.model.cup.table import lip_seal_first_share, lip_swing, lip_table
+from cupmech.model.cup.table import read_lip_table
 
 
 #: Howell's pseudo-rigid-body characteristic radius factor and stiffness coefficient
@@ -151,7 +151,7 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         integ = L**3 / (3.0 * r0)
     K_h = math.pi * E * t * integ
     rl = model.reduced_lip
-    tab = lip_table(rl.table)
+    tab = read_lip_table(rl.table)
     rim_k = model.contact.airframe_stiffness
     t2 = d.t2
     v_dead = math.pi * max(d.D2 / 2.0 - t2, 0.0) ** 2 * d.l2
@@ -169,16 +169,15 @@ def cup_constants(cup, model, m_ref: float = 0.0) -> CupConstants:
         eq1=(tr.r_h, tr.r_s, cup.k, tr.R, tr.r, tr.h_c), gap_threshold=tr.gap_threshold,
         sin_a0=math.sin(a0), cos_a0=math.cos(a0), b_max=0.5 * math.pi - a0,
         w_p=w, b_min=-a0,
-        tab_d=tab[0], tab_n=tab[1], tab_l=tab[2], tab_dp=tab[3], tab_e=tab[4],
+        tab_d=tab.depth_m, tab_n=tab.force_N, tab_l=tab.pressure_length_m, tab_dp=tab.reach_dp_Pa, tab_e=tab.reach_m,
         vol_section=True,
         p_centre=rl.pressure_centre,
     )
-    la, lr = lip_seal_first_share(rl.table)
-    if la:
-        consts = replace(consts, tab_la=la, tab_lr=lr)
-    sw = lip_swing(rl.table)
+    if tab.seal_first_angle_rad:
+        consts = replace(consts, tab_la=tab.seal_first_angle_rad, tab_lr=tab.seal_first_pressure_length_m)
+    sw = tab.swing
     if sw is not None:
-        consts = replace(consts, sw_omega=sw[0], sw_zeta=sw[1], sw_c=sw[2])
+        consts = replace(consts, sw_omega=sw.omega_rad_s, sw_zeta=sw.zeta, sw_c=sw.compliance_s2)
     k_lip = lip_normal_force(consts, 1.0e-3) / 1.0e-3
     # the lip's own velocity resistance: the silicone's structural damping, the ANCF lip's
     # stiffness-proportional (Rayleigh) beta = 2 zeta_lip / omega_1 (cupmech.model.lip) on the

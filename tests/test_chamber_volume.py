@@ -111,13 +111,6 @@ def test_definition_is_continuous_in_the_pose(cc, tilt_deg):
     assert np.max(np.abs(np.diff(v))) < 25e-9, np.max(np.abs(np.diff(v)))
 
 
-def _pull_model(kind):
-    """The design file's model with ``model.reduced_lip.chamber_pull = kind`` ("section": the
-    pseudo-rigid section alone, the default; "ancf_growth": plus the lip table's pull growth)."""
-    m = cupmech.load_model_params()
-    return m.model_copy(update={"reduced_lip": m.reduced_lip.model_copy(update={"chamber_pull": kind})})
-
-
 def _growth(vols, v_dead=0.0):
     """Relative growth of each chamber volume over the first (``v_dead`` added to each)."""
     return [(v + v_dead) / (vols[0] + v_dead) - 1.0 for v in vols]
@@ -127,22 +120,21 @@ def _growth(vols, v_dead=0.0):
 def pulled(request, cc):
     """Relative chamber growth at 0 and 2 mm of lift of a sealed cup under the vacuum ``param``,
     both chambers as the impact models count them (the ANCF lips' volume plus the trigger-cup
-    interior ``v_dead``): ``(ANCF lips, reduced lip section alone, reduced lip with the pull growth)``."""
+    interior ``v_dead``): ``(ANCF lips, reduced lip section)``."""
     from cupmech.model.lipfit import sealed_pull_volumes
 
     full = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="full")
-    section = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced", model=_pull_model("section"))
-    red = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced", model=_pull_model("ancf_growth"))
-    assert all(np.isfinite(full + section + red)), (full, section, red)
-    return _growth(full, cc.v_dead), _growth(section), _growth(red)
+    section = sealed_pull_volumes(request.param, (0.0, 2.0), fidelity="reduced")
+    assert all(np.isfinite(full + section)), (full, section)
+    return _growth(full, cc.v_dead), _growth(section)
 
 
 def test_validation_sealed_cup_holds_its_seal_over_2_mm_of_lift(pulled):
     """Both lip models keep a cup sealed under 20-60 kPa over 2 mm of lift (the quasi-static
     pull-off heights are 2.0-3.9 mm, fidelity notes of impact-0.8.0; the fixture checks that
     every volume is finite, i.e. sealed)."""
-    full, section, red = pulled
-    assert full[1] > 0.2
+    full, section = pulled
+    assert full[1] > 0.2 and section[1] > 0.0, (full, section)
 
 
 @pytest.mark.xfail(strict=True, reason=(
@@ -160,6 +152,6 @@ def test_validation_section_alone_grows_with_the_lift_like_the_ancf_lips(pulled)
     """A sealed cup pulled off the surface makes its own vacuum from the growth of its chamber,
     ``p / p0 = V0 / V`` for a shut trigger; tolerance: the relative growth over 2 mm of lift
     within 30 % of the ANCF lips' (a passive vacuum within ~30 %)."""
-    full, section, _ = pulled
+    full, section = pulled
     assert abs(section[1] - full[1]) <= 0.3 * full[1], (section[1], full[1])
 

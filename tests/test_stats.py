@@ -23,6 +23,14 @@ def test_closed_form_wilson_symmetric_at_one_half():
     assert (lo, hi) == pytest.approx((0.5 - h, 0.5 + h), rel=1e-12)
 
 
+def test_closed_form_wilson_bounds_at_the_edges():
+    """k = n: lower bound n / (n + z^2), upper 1; k = 0: upper bound z^2 / (n + z^2)."""
+    z2 = 1.959963984540054**2
+    assert wilson_interval(64, 64)[0] == pytest.approx(64 / (64 + z2), rel=1e-12)
+    assert wilson_interval(64, 64)[1] == 1.0
+    assert wilson_interval(0, 20)[1] == pytest.approx(z2 / (20 + z2), rel=1e-12)
+
+
 def test_wilson_edges_and_empty():
     """Exactly 0 at k = 0 and 1 at k = n; no observation gives the whole [0, 1]."""
     assert wilson_interval(0, 7)[0] == 0.0 and wilson_interval(7, 7)[1] == 1.0
@@ -38,7 +46,7 @@ def test_one_wilson_interval_everywhere():
     from cupmech.study import perch
     from cupmech.validate import stats
 
-    assert perch.wilson_interval is wilson_interval and stats.wilson is wilson_interval
+    assert perch.wilson_interval is wilson_interval and stats.wilson_interval is wilson_interval
 
 
 def test_closed_form_newcombe_and_mcnemar():

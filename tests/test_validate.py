@@ -37,18 +37,6 @@ def _row(red, full, red_mode="m", full_mode="m", **metrics):
     return r
 
 
-def test_closed_form_wilson_interval():
-    # k = n: lower bound n / (n + z^2); k = 0: upper bound z^2 / (n + z^2)
-    z2 = 1.959963984540054**2
-    assert stats.wilson(64, 64)[0] == pytest.approx(64 / (64 + z2), rel=1e-12)
-    assert stats.wilson(64, 64)[1] == 1.0
-    assert stats.wilson(0, 20)[1] == pytest.approx(z2 / (20 + z2), rel=1e-12)
-    # k = n/2: symmetric about 1/2 with half width z sqrt(n/4 + z^2/4) / (n + z^2)
-    lo, hi = stats.wilson(50, 100)
-    h = math.sqrt(z2) * math.sqrt(100 / 4 + z2 / 4) / (100 + z2)
-    assert (lo, hi) == pytest.approx((0.5 - h, 0.5 + h), rel=1e-12)
-
-
 def test_closed_form_robust_agreement_keeps_points_stable_under_refinement():
     rows = [dict(_row("success", "success"), index=0), dict(_row("success", "v_failure"), index=1),
             dict(_row("v_failure", "v_failure"), index=2), dict(_row("a_failure", "success"), index=3)]

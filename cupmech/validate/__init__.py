@@ -30,7 +30,7 @@ __all__ = [
     "AgreementRun", "run_agreement", "rerender", "Recheck", "Refinement", "reduced_recheck", "refine_disagreements",
     "RerunSummary", "VariantComparison", "rerun_full", "rerun_summary", "variant_against_rerun", "Scan",
     "impact_scan", "MapComparison", "map_fidelity", "MapRecheck", "reduced_against", "Convergence", "compare",
-    "Sensitivity", "full_sensitivity", "Replay", "lip_replay", "validation_set", "wilson",
+    "Sensitivity", "full_sensitivity", "Replay", "lip_replay", "validation_set",
 ]
 
 _WHERE = {
@@ -42,7 +42,6 @@ _WHERE = {
     "sensitivity": ("Sensitivity", "full_sensitivity"),
     "replay": ("Replay", "lip_replay"),
     "points": ("validation_set",),
-    "stats": ("wilson",),
 }
 _MODULE = {name: mod for mod, names in _WHERE.items() for name in names}
 

@@ -25,7 +25,7 @@ from pathlib import Path
 from cupmech.errors import CupmechInputError
 from cupmech.validate._result import Result, stem_paths, table, write_json, write_text
 from cupmech.validate.points import stored_sets
-from cupmech.validate.stats import wilson
+from cupmech.stats import wilson_interval
 
 __all__ = ["Convergence", "compare", "count"]
 
@@ -39,7 +39,7 @@ def count(rows, a: str, b: str) -> dict:
     """Rows where the keys ``a`` and ``b`` agree: ``n``, ``agree``, ``fraction``, ``wilson95``."""
     n = len(rows)
     k = sum(r[a] == r[b] for r in rows)
-    lo, hi = wilson(k, n)
+    lo, hi = wilson_interval(k, n)
     return {"n": n, "agree": k, "fraction": k / n if n else None, "wilson95": [lo, hi]}
 
 

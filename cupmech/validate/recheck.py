@@ -25,7 +25,8 @@ from cupmech.validate._result import Result, table
 from cupmech.validate.points import (
     SIMULATOR, full_half_step, row_id, row_task, run_resumable, run_tasks, stored_sets,
 )
-from cupmech.validate.stats import agreement, pct, wilson
+from cupmech.stats import wilson_interval
+from cupmech.validate.stats import agreement, pct
 
 __all__ = ["Recheck", "Refinement", "reduced_recheck", "refine_disagreements"]
 
@@ -69,7 +70,7 @@ class Recheck(Result):
                          f"{len(st['changed'])} reduced outcomes changed")
         if self.independent:
             i = self.independent
-            lo, hi = wilson(i["outcome_agree"], i["n"])
+            lo, hi = wilson_interval(i["outcome_agree"], i["n"])
             lines.append(f"independent sets: {i['outcome_agree']}/{i['n']} = {100 * i['outcome_agree'] / i['n']:.1f} % "
                          f"(Wilson 95 % {100 * lo:.1f}-{100 * hi:.1f} %)")
         for st in self.sets:

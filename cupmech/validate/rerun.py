@@ -25,7 +25,8 @@ from pathlib import Path
 from cupmech.errors import CupmechInputError
 from cupmech.validate._result import Result, table
 from cupmech.validate.points import SIMULATOR, read_log, row_task, run_logged, run_tasks, stored_sets
-from cupmech.validate.stats import METRICS, agreement, confusion, metric_differences, quantile, wilson
+from cupmech.stats import wilson_interval
+from cupmech.validate.stats import METRICS, agreement, confusion, metric_differences, quantile
 
 __all__ = ["RerunSummary", "VariantComparison", "FullRerunComparison", "rerun_full", "rerun_summary",
            "variant_against_rerun", "full_rerun_comparison"]
@@ -154,7 +155,7 @@ class RerunSummary(Result):
                 line += f"; estimated agreement {s['estimate']:.0f}/{s['n']} = {100 * s['estimate'] / s['n']:.1f} %"
             lines.append(line)
         if self.flip_rate is not None:
-            lo, hi = wilson(self.sample_flips, self.sample)
+            lo, hi = wilson_interval(self.sample_flips, self.sample)
             lines.append(f"random sample: {self.sample_flips} of {self.sample} agreeing rows flipped "
                          f"(rate {100 * self.flip_rate:.2f} %, Wilson 95 % {100 * lo:.2f}-{100 * hi:.2f} %)")
         if self.classes:

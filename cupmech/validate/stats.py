@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import math
 
-from cupmech.stats import wilson_interval as wilson  # the project's one Wilson interval (n = 0: (0, 1))
+from cupmech.stats import wilson_interval
 
 __all__ = [
-    "OUTCOMES", "METRICS", "REQUIRED_AGREEMENT", "wilson", "quantile", "agreement", "confusion",
+    "OUTCOMES", "METRICS", "REQUIRED_AGREEMENT", "quantile", "agreement", "confusion",
     "metric_differences", "categories", "summarise", "refinement_rows", "robust_agreement", "summary_grippers",
     "pct",
 ]
@@ -57,8 +57,8 @@ def agreement(rows, a: str = "reduced", b: str = "full") -> dict:
     k = sum(r[f"{a}_outcome"] == r[f"{b}_outcome"] for r in rows)
     km = sum(r[f"{a}_outcome"] == r[f"{b}_outcome"] and r[f"{a}_mode"] == r[f"{b}_mode"] for r in rows)
     return {"n": n, "outcome_agree": k, "outcome_fraction": k / n if n else None,
-            "outcome_wilson95": wilson(k, n), "mode_agree": km, "mode_fraction": km / n if n else None,
-            "mode_wilson95": wilson(km, n)}
+            "outcome_wilson95": wilson_interval(k, n), "mode_agree": km, "mode_fraction": km / n if n else None,
+            "mode_wilson95": wilson_interval(km, n)}
 
 
 def confusion(rows, a: str = "reduced", b: str = "full") -> dict:

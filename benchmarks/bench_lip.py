@@ -40,7 +40,8 @@ def lip_compression(n_elements: int, t_end: float = 0.1):
 
     from cupmech.design import load_cup, load_model_params, load_surface
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane, add_ancf_lip, lip_mount, lip_section
+    from cupmech.model.lip import add_ancf_lip, lip_mount, lip_section
+    from cupmech.model.lip_contact import Plane
 
     cup, model, surf = load_cup(), load_model_params(), load_surface()
     sec = lip_section(cup)

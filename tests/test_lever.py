@@ -22,7 +22,7 @@ from cupmech.model import _exu  # noqa: E402
 from cupmech.model.lever import (  # noqa: E402
     add_trigger_lever, lever_gap_curve, lever_geometry, simulated_activation_force,
 )
-from cupmech.model.lip import Plane  # noqa: E402
+from cupmech.model.lip_contact import Plane  # noqa: E402
 from cupmech.physics.trigger import activation_force, gap_for_force  # noqa: E402
 
 CUP = load_cup()

@@ -406,7 +406,7 @@ _N = np.array([0.0, 1.0])          # plane y = 0, tau = perp(n) = (-1, 0)
 
 
 def _states(x, v, flags, slip, anchors):
-    from cupmech.model.lip import update_contact_states
+    from cupmech.model.lip_contact import update_contact_states
 
     return update_contact_states(np.atleast_2d(x), np.atleast_2d(v), np.zeros(2), _N, np.zeros(2),
                                  np.atleast_1d(flags), np.atleast_1d(slip), np.atleast_1d(anchors), **_LAW)
@@ -446,7 +446,7 @@ def test_contact_states_transitions_closed_form():
 def test_contact_active_set_force_equals_switching_law_on_consistent_set():
     """With the set the rules give, the active-set normal force is the switching law's
     (penalty clamped at 0), and a slipping point carries exactly mu F_n against its motion."""
-    from cupmech.model.lip import active_set_contact_force, plane_contact_force
+    from cupmech.model.lip_contact import active_set_contact_force, plane_contact_force
 
     rng = np.random.default_rng(1)
     off = _LAW["offset"]
@@ -518,7 +518,7 @@ def _pressed_point(active: bool, f_n: float, f_t: float, t_end: float):
     pulled along x by ``f_t`` [N] from t = 0; returns its x position [m] at 5 ms and ``t_end``."""
     from exudyn.itemInterface import LoadForceVector, MarkerNodePosition, MassPoint2D, NodePoint2D
 
-    from cupmech.model.lip import add_plane_contact
+    from cupmech.model.lip_contact import add_plane_contact
 
     sc, mbs = _exu.new_system()
     k = MODEL.contact.stiffness
@@ -530,7 +530,7 @@ def _pressed_point(active: bool, f_n: float, f_t: float, t_end: float):
                            v_reg=MODEL.contact.friction_regularisation, active_set=active)
     mbs.AddLoad(LoadForceVector(markerNumber=mk, loadVector=[f_t, -f_n, 0.0]))
     if active:
-        from cupmech.model.lip import update_contact_states
+        from cupmech.model.lip_contact import update_contact_states
 
         st = {"a": np.zeros(1), "s": np.zeros(1), "x": np.zeros(1)}
 

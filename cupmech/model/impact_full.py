@@ -190,7 +190,8 @@ class FullImpactModel(ImpactModel):
 
     # ------------------------------------------------------------------ build
     def _add_extras(self, mbs):
-        from cupmech.model.lip import Plane, lip_section
+        from cupmech.model.lip import lip_section
+        from cupmech.model.lip_contact import Plane
 
         self._plane = Plane(point=(0.0, 0.0), normal=(0.0, 1.0))
         self._sec = lip_section(self.s.gripper.cup)

@@ -49,7 +49,7 @@ Contract used by the assembly
 ``add_trigger_lever(mbs, *, body, cup, model=None, axis_point_local=(0, 0),
 axis_angle_local=-pi/2, fulcrum_axial=0.0, side=+1, plane=None, surface=None,
 rim_axial=0.0) -> LeverHandle`` (one lever per cup; one rotational DOF relative to the holder).
-F_n either comes from a penalty contact of the rim point T with a :class:`~cupmech.model.lip.Plane`
+F_n either comes from a penalty contact of the rim point T with a :class:`~cupmech.model.lip_contact.Plane`
 (``plane=...``: emergent from the impact) or is supplied by the caller through
 ``LeverHandle.set_normal_force(mbs, F_n)`` (e.g. from a pre-step function). Read-outs:
 ``gap(mbs)`` [m], ``rotation(mbs)`` [rad], ``normal_force(mbs)`` [N], ``wall_force(mbs)`` [N],
@@ -348,7 +348,7 @@ def add_trigger_lever(mbs, *, body, cup, model=None, axis_point_local=(0.0, 0.0)
     handle = LeverHandle(body=body, geometry=g, side=side, sense=sense, node=node, lever_body=lever,
                          hinge=hinge, spring=spring, rim_marker=m_rim, e_a_local=e_a, holder_node=hnode)
     if plane is not None:
-        from cupmech.model.lip import add_plane_contact
+        from cupmech.model.lip_contact import add_plane_contact
 
         if surface is None:
             raise CupmechInputError("add_trigger_lever: a plane contact needs surface (for mu)")

@@ -126,12 +126,11 @@ import numpy as np
 from cupmech.errors import CupmechInputError
 from cupmech.model import _exu
 from cupmech.model._exu import perp, rot2, unit2
-# the surface line and its contact law, used by the lip builder (and importable from here)
-from cupmech.model.lip_contact import (Plane, active_set_contact_force, add_plane_contact,  # noqa: F401
-                                       plane_contact_force, update_contact_states)
+from cupmech.model.lip_contact import (Plane, active_set_contact_force, add_plane_contact, plane_contact_force,
+                                       update_contact_states)
 
 __all__ = [
-    "Plane", "LipSection", "LipHandle", "lip_section", "lip_mount", "add_ancf_lip",
+    "LipSection", "LipHandle", "lip_section", "lip_mount", "add_ancf_lip",
     "add_cantilever", "static_cantilever_tip",
 ]
 
@@ -903,7 +902,7 @@ def add_ancf_lip(mbs, *, body, root_local, angle_local, cup, model, surface, pla
 
     side = _check_side(side)
     if not isinstance(plane, Plane):
-        raise CupmechInputError("plane: must be a cupmech.model.lip.Plane")
+        raise CupmechInputError("plane: must be a cupmech.model.lip_contact.Plane")
     sec = lip_section(cup)
     n_el = int(n_elements if n_elements is not None else model.lip.elements)
     cpe = int(contact_points_per_element if contact_points_per_element is not None

@@ -30,7 +30,7 @@ Laws (as the Exudyn items; see :mod:`cupmech.model.lip`)
       marker 0);
     * contact point ``k``: ``x = S_k q``, with the frozen state (contact ``a``, slip ``s``,
       anchor ``x_a``) ``F_n = a (k_c p + d_c p_dot)``, stick ``F_t = -(k_t (x_t - x_a) + d_t
-      v_t)``, slip ``F_t = -s mu F_n`` (:func:`cupmech.model.lip.active_set_contact_force`), on
+      v_t)``, slip ``F_t = -s mu F_n`` (:func:`cupmech.model.lip_contact.active_set_contact_force`), on
       a plane fixed or moving at constant velocity;
     * pressure and weight: nodal forces set once per step (``set_pressure``), and the
       mass-proportional weight ``int rho A S^T g dx`` of each element.
@@ -480,7 +480,7 @@ def lip_jacobian(q, v, fq, fv, idx, ref, bidx, bref, lidx, lbidx, fnd_el, fnd_w,
 @njit
 def _point_update(x, y, vx, vy, pl, t, law, a0, s0, anc0, v_stick):
     """New active-set state ``(a, s, anchor)`` of one point from a converged state
-    (:func:`cupmech.model.lip.update_contact_states`, one point)."""
+    (:func:`cupmech.model.lip_contact.update_contact_states`, one point)."""
     nx, ny = pl[P_NX], pl[P_NY]
     rx, ry = x - (pl[P_X] + pl[P_VX] * t), y - (pl[P_Y] + pl[P_VY] * t)
     wx, wy = vx - pl[P_VX], vy - pl[P_VY]

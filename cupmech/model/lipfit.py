@@ -135,7 +135,8 @@ def full_lip_response(tilt_deg: float = 0.0, dp: float = 0.0, depths_mm=(0.5, 1.
     import numpy as np
 
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane, lip_section
+    from cupmech.model.lip import lip_section
+    from cupmech.model.lip_contact import Plane
 
     cup, model, surface = _designs(model, cup, surface)
     sec = lip_section(cup)
@@ -161,7 +162,8 @@ def _edge_lip(beta_deg: float, travel, pressure=None, lip_elements: int | None =
     import numpy as np
 
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane, lip_section
+    from cupmech.model.lip import lip_section
+    from cupmech.model.lip_contact import Plane
 
     cup, model, surface = _designs(model, cup, surface)
     sec = lip_section(cup)
@@ -395,7 +397,7 @@ def free_reach_from_full(lip_elements: int = 4, dps=REACH_DP, ramp: float = 0.03
     pressure ramps up quasi-statically (over ``ramp`` s per 60 kPa) on a fixed cup with no
     surface in reach; the edge's displacement along the cup axis at each level."""
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane
+    from cupmech.model.lip_contact import Plane
 
     cup, model, surface = _designs(model, cup, surface)
     sc, mbs = _exu.new_system()
@@ -434,7 +436,8 @@ def _sealed_lips(depth_mm: float, dp: float, *, speed: float, ramp: float, lip_e
     import numpy as np
 
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane, lip_section
+    from cupmech.model.lip import lip_section
+    from cupmech.model.lip_contact import Plane
 
     cup, model, surface = _designs(model)
     lam = min(float(tp[1]) for tp in _lip_tips(cup)) - 0.5 * lip_section(cup).thickness - 1e-4
@@ -645,7 +648,7 @@ def swing_from_full(lip_elements: int = 4, accel: float = SWING_ACCEL, duration:
     import numpy as np
 
     from cupmech.model import _exu
-    from cupmech.model.lip import Plane
+    from cupmech.model.lip_contact import Plane
 
     cup, model, surface = _designs(model, cup, surface)
     # lipfit's frame: cup axis along -y, side +1 radial along +x

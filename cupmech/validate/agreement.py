@@ -147,7 +147,8 @@ def lip_characteristic(depths_mm=(0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0), lip_eleme
     from cupmech.design import load_cup, load_model_params, load_surface
     from cupmech.model import _exu
     from cupmech.model.cup import cup_constants, lip_normal_force
-    from cupmech.model.lip import Plane, lip_section
+    from cupmech.model.lip import lip_section
+    from cupmech.model.lip_contact import Plane
     from cupmech.model.lipfit import _ground_lips, _press_settings, _solve_span
 
     cup, model, surf = load_cup(), load_model_params(), load_surface()

@@ -49,7 +49,8 @@ def simulate_cup_press(push: float = 1.5, t_end: float = 0.1, *, cup=None, model
     from cupmech.design import load_cup, load_model_params, load_pneumatics, load_surface
     from cupmech.model import _exu
     from cupmech.model.lever import add_trigger_lever, lever_geometry
-    from cupmech.model.lip import Plane, add_ancf_lip, add_plane_contact, lip_mount, lip_section
+    from cupmech.model.lip import add_ancf_lip, lip_mount, lip_section
+    from cupmech.model.lip_contact import Plane, add_plane_contact
 
     if not (math.isfinite(push) and push >= 0 and t_end > 0):
         raise CupmechInputError("simulate_cup_press: push >= 0 N and t_end > 0 s required")

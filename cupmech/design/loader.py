@@ -13,6 +13,7 @@ provenance records ``source = "calibration"``.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
@@ -221,6 +222,21 @@ def calibration_file() -> Path | None:
         return None
     cal = Path(env) if env else data_dir() / "calibration.toml"
     return cal if cal.is_file() else None
+
+
+@contextlib.contextmanager
+def calibration_in_force(value: str):
+    """Set ``$CUPMECH_CALIBRATION`` to ``value`` (a file, or ``"none"``) for the block, for this
+    process and the workers it starts; the previous setting is restored afterwards."""
+    saved = os.environ.get("CUPMECH_CALIBRATION")
+    os.environ["CUPMECH_CALIBRATION"] = value
+    try:
+        yield
+    finally:
+        if saved is None:
+            os.environ.pop("CUPMECH_CALIBRATION", None)
+        else:
+            os.environ["CUPMECH_CALIBRATION"] = saved
 
 
 #: the command that writes the calibration file (named in the version-mismatch refusal)

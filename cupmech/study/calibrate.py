@@ -271,11 +271,10 @@ def calibrate(spec_path, out=None, scheduler=None, workers=None, progress=True) 
     The design files are loaded *uncalibrated* for the start values, so a re-run starts from the
     documented defaults, never from a previous fit.
     """
-    import os
-
     import numpy as np
 
     from cupmech.design import data_dir, load_design, resolve_design_path
+    from cupmech.design.loader import calibration_in_force
     from cupmech.design.overrides import split_key
     from cupmech.study.calibrate_campaign import perch_parameter_value
 
@@ -298,19 +297,12 @@ def calibrate(spec_path, out=None, scheduler=None, workers=None, progress=True) 
         raise CupmechInputError(f"{spec_path}: a parameter's design value lies outside its [lower, upper] bounds")
     history = []
     # the fit starts from the uncalibrated designs: workers must not apply an earlier fit
-    saved = os.environ.get("CUPMECH_CALIBRATION")
-    os.environ["CUPMECH_CALIBRATION"] = "none"
     verification = None
-    try:
+    with calibration_in_force("none"):
         best, init_vals = _fit(spec, lows, highs, init, papers, scales, history, scheduler, workers, progress)
         if spec.verify_fidelity:
             best, init_vals, verification = _verify(spec, best, history[0], init_vals, papers, scales,
                                                     scheduler, workers, progress)
-    finally:
-        if saved is None:
-            os.environ.pop("CUPMECH_CALIBRATION", None)
-        else:
-            os.environ["CUPMECH_CALIBRATION"] = saved
     params = {p.key: {"initial": float(i), "fitted": float(f), "lower": float(lo), "upper": float(hi), "unit": "SI"}
               for p, i, f, lo, hi in zip(spec.parameters, init, best["x"], lows, highs)}
     targets = {t.name: {"kind": t.kind, "gripper": t.gripper, "phi_s_deg": t.phi_s_deg, "dv_ys": t.dv_ys,

@@ -16,12 +16,12 @@ values, so the study's own loader applies them (the same path a fitted value tak
 from __future__ import annotations
 
 import math
-import os
 import shutil
 import tempfile
 from dataclasses import replace
 from pathlib import Path
 
+from cupmech.design.loader import calibration_in_force
 from cupmech.errors import CupmechInputError
 
 __all__ = ["pooled_window", "campaign_values", "perch_parameter_value", "scaled_study", "version_header"]
@@ -132,28 +132,24 @@ def campaign_values(targets, parameters: dict, simulator: str | None, scheduler=
 
     values, runs = {}, {}
     tmp = Path(tempfile.mkdtemp(prefix="cupmech-cal-"))
-    saved = os.environ.get("CUPMECH_CALIBRATION")
     try:
         cal = tmp / "calibration.toml"
         lines = version_header(simulator, True) + ["[parameters]"]
         lines += [f'"{k}" = {{ value = {v:.12g} }}' for k, v in parameters.items()]
         cal.write_text("\n".join(lines) + "\n")
-        os.environ["CUPMECH_CALIBRATION"] = str(cal)
-        for t in targets:
-            key = (t.study, t.trials_scale, t.gripper)
-            if key not in runs:
-                study = load_perch_study(t.study)
-                run = run_perch_study(scaled_study(study, 1, t.gripper), tmp / f"run{len(runs)}", scheduler=scheduler,
-                                      workers=workers, progress=False, trials_scale=t.trials_scale, plots=False)
-                runs[key] = (study, _read_trials(run.trials_path))
-            study, trials = runs[key]
-            lo, hi = pooled_window(trials, study, t.gripper, t.subsamples)
-            values[t.name] = lo if t.kind == "campaign_window_lower" else hi
+        with calibration_in_force(str(cal)):
+            for t in targets:
+                key = (t.study, t.trials_scale, t.gripper)
+                if key not in runs:
+                    study = load_perch_study(t.study)
+                    run = run_perch_study(scaled_study(study, 1, t.gripper), tmp / f"run{len(runs)}",
+                                          scheduler=scheduler, workers=workers, progress=False,
+                                          trials_scale=t.trials_scale, plots=False)
+                    runs[key] = (study, _read_trials(run.trials_path))
+                study, trials = runs[key]
+                lo, hi = pooled_window(trials, study, t.gripper, t.subsamples)
+                values[t.name] = lo if t.kind == "campaign_window_lower" else hi
     finally:
-        if saved is None:
-            os.environ.pop("CUPMECH_CALIBRATION", None)
-        else:
-            os.environ["CUPMECH_CALIBRATION"] = saved
         shutil.rmtree(tmp, ignore_errors=True)
     return values
 
